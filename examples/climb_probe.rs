@@ -10,9 +10,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use kresling::contact::physics::{CentrelineBound, PhysicsContact, PhysicsOptions};
+use kresling::contact::physics::PhysicsContact;
 use kresling::contact::{Capsule, ContactError, ContactModel, LinkContact, ModelKind};
-use kresling::gait::{self, End};
 use kresling::run;
 use kresling::scene::Scene;
 use kresling::sim;
@@ -73,23 +72,7 @@ fn main() {
         let mesh = g
             .wall_mesh(scene.contact.facets, scene.contact.axial_step)
             .unwrap();
-        let mut caps = Vec::new();
-        gait::shape(
-            &scene.model,
-            scene.gait.profile,
-            End::Bottom,
-            &scene.initial,
-            &scene.initial_tendons,
-            &mut caps,
-        );
-        let opts = PhysicsOptions {
-            prediction_distance: scene.contact.prediction_distance,
-            ..Default::default()
-        };
-        let bound = filter.then(|| {
-            CentrelineBound::for_wall_mesh(g, scene.contact.facets, scene.contact.axial_step)
-        });
-        let pc = PhysicsContact::with_bound(&mesh, &caps, &opts, bound).unwrap();
+        let pc = run::physics_contact(&scene, filter).unwrap();
         let mut probe = Probe {
             pc,
             evals: 0,
@@ -113,7 +96,7 @@ fn main() {
         println!(
             "  per eval: {:.2} links through rapier of {}, {:.2} manifolds ({:.2} points), {:.2} touching",
             probe.active as f64 / n,
-            caps.len(),
+            probe.pc.num_links(),
             probe.manifolds as f64 / n,
             probe.points as f64 / n,
             probe.touching as f64 / n,

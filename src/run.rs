@@ -49,35 +49,47 @@ pub fn contact_model(scene: &Scene, model: ModelKind) -> Result<Box<dyn ContactM
                 rule: "a mesh pipe has no centreline: use the physics model",
             })),
         },
-        ModelKind::Physics => {
-            let mesh = match (&p.geometry, &p.mesh_file) {
-                (Some(g), _) => g.wall_mesh(scene.contact.facets, scene.contact.axial_step)?,
-                (None, Some(f)) => pipe::load_obj(f)?,
-                (None, None) => unreachable!("a scene pipe has a geometry or a mesh"),
-            };
-            let mut caps = Vec::new();
-            gait::shape(
-                &scene.model,
-                scene.gait.profile,
-                End::Bottom,
-                &scene.initial,
-                &scene.initial_tendons,
-                &mut caps,
-            );
-            let opts = PhysicsOptions {
-                prediction_distance: scene.contact.prediction_distance,
-                ..PhysicsOptions::default()
-            };
-            // A generated mesh gets the exact centreline filter (links proved clear of the
-            // wall skip rapier); a mesh file has no centreline.
-            let bound = p.geometry.as_ref().map(|g| {
-                CentrelineBound::for_wall_mesh(g, scene.contact.facets, scene.contact.axial_step)
-            });
-            let pc = PhysicsContact::with_bound(&mesh, &caps, &opts, bound)
-                .map_err(crate::contact::ContactError::from)?;
-            Ok(Box::new(pc))
-        }
+        ModelKind::Physics => Ok(Box::new(physics_contact(scene, true)?)),
     }
+}
+
+/// The rapier contact model of a scene with a pipe: the wall generated from
+/// the centreline (or read from the mesh file) and one link body per body.
+/// A generated wall gets the exact centreline filter when
+/// `centreline_filter` (links proved clear of the wall skip rapier); a mesh
+/// file has no centreline.
+pub fn physics_contact(scene: &Scene, centreline_filter: bool) -> Result<PhysicsContact, RunError> {
+    let Some(p) = &scene.pipe else {
+        return Err(RunError::Pipe(pipe::PipeError::InvalidGeometry {
+            field: "pipe".into(),
+            value: String::new(),
+            rule: "the physics model needs a pipe",
+        }));
+    };
+    let mesh = match (&p.geometry, &p.mesh_file) {
+        (Some(g), _) => g.wall_mesh(scene.contact.facets, scene.contact.axial_step)?,
+        (None, Some(f)) => pipe::load_obj(f)?,
+        (None, None) => unreachable!("a scene pipe has a geometry or a mesh"),
+    };
+    let mut caps = Vec::new();
+    gait::shape(
+        &scene.model,
+        scene.gait.profile,
+        End::Bottom,
+        &scene.initial,
+        &scene.initial_tendons,
+        &mut caps,
+    );
+    let opts = PhysicsOptions {
+        prediction_distance: scene.contact.prediction_distance,
+        ..PhysicsOptions::default()
+    };
+    let bound =
+        p.geometry.as_ref().filter(|_| centreline_filter).map(|g| {
+            CentrelineBound::for_wall_mesh(g, scene.contact.facets, scene.contact.axial_step)
+        });
+    Ok(PhysicsContact::with_bound(&mesh, &caps, &opts, bound)
+        .map_err(crate::contact::ContactError::from)?)
 }
 
 /// The setup of a scene's simulation.

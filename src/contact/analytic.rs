@@ -7,7 +7,9 @@
 //! distance from the pipe's centreline and m the midpoint. For a straight
 //! pipe `d` is convex along the segment, so its maximum is at an end and the
 //! value is exact; in a bend the midpoint bounds the (sub-micrometre, for
-//! link lengths of a few mm) sagitta error. Contact when `clearance ≤ 0`.
+//! link lengths of a few mm) sagitta error, so the midpoint is queried only in
+//! bent pipes. Consecutive capsules share end points, each queried once.
+//! Contact when `clearance ≤ 0`.
 
 use nalgebra::Point3;
 
@@ -18,20 +20,46 @@ use crate::pipe::Pipe;
 #[derive(Debug, Clone)]
 pub struct AnalyticContact {
     pipe: Pipe,
+    /// True when the centreline has a bend: only then can the midpoint of a
+    /// segment be farther from it than both ends.
+    bent: bool,
 }
 
 impl AnalyticContact {
     /// A model for `pipe`.
     pub fn new(pipe: Pipe) -> Self {
-        Self { pipe }
+        let bent = pipe
+            .centreline
+            .segments()
+            .iter()
+            .any(|s| matches!(s, crate::pipe::Segment::Bend { .. }));
+        Self { pipe, bent }
     }
 
     /// The clearance of one capsule (m), negative when penetrating.
     pub fn clearance(&self, c: &Capsule) -> f64 {
-        let d = |p: &Point3<f64>| self.pipe.distance_to_centreline(p);
-        let mut dmax = d(&c.a);
-        if c.b != c.a {
-            dmax = dmax.max(d(&c.b)).max(d(&nalgebra::center(&c.a, &c.b)));
+        let da = self.pipe.distance_to_centreline(&c.a);
+        let db = self.end_distance(c, da);
+        self.clearance_from(c, da, db)
+    }
+
+    /// Distance of `c.b` from the centreline, given that of `c.a`.
+    fn end_distance(&self, c: &Capsule, da: f64) -> f64 {
+        if c.b == c.a {
+            da
+        } else {
+            self.pipe.distance_to_centreline(&c.b)
+        }
+    }
+
+    /// The clearance from the end points' distances `da`, `db`.
+    fn clearance_from(&self, c: &Capsule, da: f64, db: f64) -> f64 {
+        let mut dmax = da.max(db);
+        if self.bent && c.b != c.a {
+            dmax = dmax.max(
+                self.pipe
+                    .distance_to_centreline(&nalgebra::center(&c.a, &c.b)),
+            );
         }
         self.pipe.radius - (dmax + c.radius)
     }
@@ -48,8 +76,16 @@ impl ContactModel for AnalyticContact {
         out: &mut Vec<LinkContact>,
     ) -> Result<(), ContactError> {
         out.clear();
+        // consecutive capsules share an end point: query each point once
+        let mut prev: Option<(Point3<f64>, f64)> = None;
         out.extend(bodies.iter().map(|c| {
-            let clearance = self.clearance(c);
+            let da = match prev {
+                Some((p, d)) if p == c.a => d,
+                _ => self.pipe.distance_to_centreline(&c.a),
+            };
+            let db = self.end_distance(c, da);
+            prev = Some((c.b, db));
+            let clearance = self.clearance_from(c, da, db);
             LinkContact {
                 clearance,
                 in_contact: clearance <= 0.0,

@@ -89,6 +89,26 @@ pub fn perp(t: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 impl Drawing {
+    /// A quad `q0 q1 q2 q3` (corner, unit normal) as the triangles
+    /// `q0 q1 q2` and `q0 q2 q3`.
+    pub fn quad(
+        &mut self,
+        q: [(Point3<f64>, Vector3<f64>); 4],
+        color: Rgb,
+        alpha: f32,
+        shine: f32,
+    ) {
+        for (b, c) in [(1, 2), (2, 3)] {
+            self.tris.push(Tri {
+                p: [q[0].0, q[b].0, q[c].0],
+                n: [q[0].1, q[b].1, q[c].1],
+                color,
+                alpha,
+                shine,
+            });
+        }
+    }
+
     /// Every point (for fitting a camera).
     pub fn points(&self) -> Vec<Point3<f64>> {
         let mut v = Vec::with_capacity(self.tris.len() * 3 + self.lines.len() * 2);
@@ -157,22 +177,8 @@ impl Drawing {
             let c = colors[i];
             for k in 0..sides {
                 let k1 = (k + 1) % sides;
-                let (a, b) = (rings[i][k], rings[i][k1]);
-                let (cc, d) = (rings[i + 1][k1], rings[i + 1][k]);
-                self.tris.push(Tri {
-                    p: [a.0, b.0, cc.0],
-                    n: [a.1, b.1, cc.1],
-                    color: c,
-                    alpha,
-                    shine: 0.35,
-                });
-                self.tris.push(Tri {
-                    p: [a.0, cc.0, d.0],
-                    n: [a.1, cc.1, d.1],
-                    color: c,
-                    alpha,
-                    shine: 0.35,
-                });
+                let q = [rings[i][k], rings[i][k1], rings[i + 1][k1], rings[i + 1][k]];
+                self.quad(q, c, alpha, 0.35);
             }
         }
         if caps {
@@ -230,20 +236,13 @@ impl Drawing {
         for k in 0..sides {
             let k1 = (k + 1) % sides;
             let (a, b) = (c + ring[k] * radius, c + ring[k1] * radius);
-            self.tris.push(Tri {
-                p: [a - h, b - h, b + h],
-                n: [ring[k], ring[k1], ring[k1]],
-                color: rim,
-                alpha: 1.0,
-                shine: 0.3,
-            });
-            self.tris.push(Tri {
-                p: [a - h, b + h, a + h],
-                n: [ring[k], ring[k1], ring[k]],
-                color: rim,
-                alpha: 1.0,
-                shine: 0.3,
-            });
+            let q = [
+                (a - h, ring[k]),
+                (b - h, ring[k1]),
+                (b + h, ring[k1]),
+                (a + h, ring[k]),
+            ];
+            self.quad(q, rim, 1.0, 0.3);
         }
     }
 

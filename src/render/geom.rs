@@ -83,6 +83,17 @@ pub struct BodyShape {
 /// Arc samples per section used for drawing.
 pub const ARC_SAMPLES: usize = 16;
 
+/// The body of `row` for a run's drawing, or a draw error when the row's
+/// tendon lengths do not match the robot.
+pub fn body_of(
+    data: &super::data::RunData,
+    row: &TrajRow,
+) -> Result<BodyShape, super::RenderError> {
+    body_shape(&data.scene.model, data.scene.gait.profile, row).ok_or_else(|| {
+        super::RenderError::Draw("tendon lengths do not match the robot's sections".into())
+    })
+}
+
 /// The body of `model` at a recorded sample.
 pub fn body_shape(model: &RobotModel, profile: Profile, row: &TrajRow) -> Option<BodyShape> {
     let map = match (profile, row.anchored) {

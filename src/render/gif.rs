@@ -43,10 +43,7 @@ pub fn frame(data: &RunData, idx: usize, scale: f64) -> Result<Pic, RenderError>
     let (w, h) = (spec.gif_width, spec.gif_height);
     let ss = spec.gif_supersample_used();
     let row = &data.traj[idx];
-    let body =
-        geom::body_shape(&data.scene.model, data.scene.gait.profile, row).ok_or_else(|| {
-            RenderError::Draw("tendon lengths do not match the robot's sections".into())
-        })?;
+    let body = geom::body_of(data, row)?;
     let mut d = Drawing::default();
     add_body(&mut d, &body, row.anchored, 1.0, true, 16);
     let b = Point3::from(row.bottom.translation.vector);

@@ -163,21 +163,7 @@ pub fn add_pipe(
             let cur = ring(s);
             for k in (0..facets).filter(|_| alpha > 0.0) {
                 let k1 = (k + 1) % facets;
-                let (a, b, c, e) = (prev[k], prev[k1], cur[k1], cur[k]);
-                d.tris.push(Tri {
-                    p: [a.0, b.0, c.0],
-                    n: [a.1, b.1, c.1],
-                    color: C_PIPE,
-                    alpha,
-                    shine: 0.25,
-                });
-                d.tris.push(Tri {
-                    p: [a.0, c.0, e.0],
-                    n: [a.1, c.1, e.1],
-                    color: C_PIPE,
-                    alpha,
-                    shine: 0.25,
-                });
+                d.quad([prev[k], prev[k1], cur[k1], cur[k]], C_PIPE, alpha, 0.25);
             }
             prev = cur;
         }
@@ -292,10 +278,7 @@ pub fn shape(data: &RunData) -> Result<Pic, RenderError> {
     let (w, h, ss) = (spec.width, spec.height, spec.png_supersample());
     let idx = shape_sample(data);
     let row = &data.traj[idx];
-    let body =
-        geom::body_shape(&data.scene.model, data.scene.gait.profile, row).ok_or_else(|| {
-            RenderError::Draw("tendon lengths do not match the robot's sections".into())
-        })?;
+    let body = geom::body_of(data, row)?;
     let mut d = Drawing::default();
     // the body, faint, so that disks and arcs show inside it
     let nseg = body.backbone.len().saturating_sub(1);
@@ -550,7 +533,7 @@ fn climb_drawing(
     d.polyline(&tops, C_TOP, 2.2, None);
     let last = data.traj.last().unwrap_or(&data.traj[0]);
     if let Some(alpha) = final_alpha
-        && let Some(b) = geom::body_shape(&data.scene.model, data.scene.gait.profile, last)
+        && let Ok(b) = geom::body_of(data, last)
     {
         add_body(&mut d, &b, last.anchored, alpha, true, 20);
     }
