@@ -73,7 +73,7 @@ pub fn physics_contact(scene: &Scene, centreline_filter: bool) -> Result<Physics
     };
     let mut caps = Vec::new();
     gait::shape(
-        &scene.model,
+        scene.truth_model(),
         scene.gait.profile,
         End::Bottom,
         &scene.initial,

@@ -388,3 +388,52 @@ fn compare_renders_both_models_and_the_overlay() {
     assert_eq!(renders(&dir)["compare.png"], top["compare.png"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The drawn body is the robot that moved: with a `[truth]` robot that
+/// differs from the nominal one (longer links, shorter arcs), both end disks
+/// drawn from each recorded sample's tendon lengths sit on the recorded end
+/// poses, which the nominal model misses by most of a millimetre.
+#[test]
+fn renders_draw_the_truth_robot_not_the_nominal_one() {
+    use kresling::render::geom::{BodyShape, body_of, body_shape};
+    use nalgebra::Point3;
+    let dir = tmp("truth-body");
+    ok(&[
+        "run",
+        "scenes/estimate-climb.toml",
+        "--quiet",
+        "--out",
+        s(&dir),
+    ]);
+    let data = kresling::render::RunData::load(&dir).expect("run folder loads");
+    assert!(
+        data.scene.truth.is_some(),
+        "inputs/scene.toml keeps [truth]"
+    );
+    // the larger of the two end disks' distances from the recorded end poses
+    let miss = |b: &BodyShape, row: &kresling::render::data::TrajRow| {
+        let last = b.disks.len() - 1;
+        let at = |i: usize| b.disks.iter().find(|d| d.index == i).unwrap().centre;
+        let p = |x: &nalgebra::Isometry3<f64>| Point3::from(x.translation.vector);
+        (at(0) - p(&row.bottom))
+            .norm()
+            .max((at(last) - p(&row.top)).norm())
+    };
+    let mut nominal_miss: f64 = 0.0;
+    for row in data.traj.iter().step_by(25) {
+        let truth = body_of(&data, row).expect("body");
+        assert!(
+            miss(&truth, row) < 1e-6,
+            "sample {}: {} m",
+            row.sample,
+            miss(&truth, row)
+        );
+        let nominal = body_shape(&data.scene.model, data.scene.gait.profile, row).unwrap();
+        nominal_miss = nominal_miss.max(miss(&nominal, row));
+    }
+    assert!(
+        nominal_miss > 2e-4,
+        "the nominal model should miss the recorded poses (max {nominal_miss} m)"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

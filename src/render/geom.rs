@@ -89,7 +89,7 @@ pub fn body_of(
     data: &super::data::RunData,
     row: &TrajRow,
 ) -> Result<BodyShape, super::RenderError> {
-    body_shape(&data.scene.model, data.scene.gait.profile, row).ok_or_else(|| {
+    body_shape(data.scene.truth_model(), data.scene.gait.profile, row).ok_or_else(|| {
         super::RenderError::Draw("tendon lengths do not match the robot's sections".into())
     })
 }

@@ -138,7 +138,7 @@ pub fn animation_scale(data: &RunData, samples: &[usize]) -> f64 {
         let r = &data.traj[i];
         len = len.max((r.top.translation.vector - r.bottom.translation.vector).norm());
     }
-    let rad = data.scene.model.max_body_radius();
+    let rad = data.scene.truth_model().max_body_radius();
     let width = data
         .scene
         .pipe

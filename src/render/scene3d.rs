@@ -264,7 +264,7 @@ pub fn shape_sample(data: &RunData) -> usize {
     }
     let mut best = (0usize, -1.0);
     for (i, r) in data.traj.iter().enumerate() {
-        let b = geom::total_bend(&data.scene.model, r);
+        let b = geom::total_bend(data.scene.truth_model(), r);
         if b > best.1 + 1e-12 {
             best = (i, b);
         }
@@ -712,7 +712,7 @@ pub fn climb_pipe(data: &RunData) -> Result<Pic, RenderError> {
 /// Image 6: The swept tube of the body radius along both disks' paths, coloured
 /// by the anchored end, inside the pipe.
 pub fn tube(data: &RunData) -> Result<Pic, RenderError> {
-    let m = &data.scene.model;
+    let m = data.scene.truth_model();
     let rb = m.sections[0].body_radius;
     let rt = m.sections[m.sections.len() - 1].body_radius;
     let mut d = Drawing::default();
