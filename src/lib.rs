@@ -4,7 +4,8 @@
 //! climb inside pipes. The data flow is the module order:
 //!
 //! scene → [`model`] → [`gait`] and [`kinematics`] → [`body`] →
-//! [`contact`] (analytic | physics) → [`sim`] → outputs
+//! [`contact`] (analytic | physics) → [`sim`] → [`sensors`] →
+//! [`estimation`] → outputs
 //!
 //! ## Conventions
 //! * SI units everywhere: metres, radians, seconds.
@@ -17,6 +18,7 @@
 
 pub mod body;
 pub mod contact;
+pub mod estimation;
 pub mod gait;
 pub mod input;
 pub mod kinematics;
@@ -26,6 +28,7 @@ pub mod output;
 pub mod pipe;
 pub mod run;
 pub mod scene;
+pub mod sensors;
 pub mod sim;
 
 pub use input::{InputError, Problem};

@@ -126,6 +126,67 @@ pub fn inverse_jac(t: &Isometry3<f64>) -> Matrix6<f64> {
     j
 }
 
+/// Jacobians of [`local`]`(a, b)` with respect to right perturbations of `a`
+/// and of `b` (product retraction): with `φ = Log(R_aᵀR_b)` and
+/// `d = R_aᵀ(p_b − p_a)`,
+/// `D_a = [[−J_r⁻¹(−φ), 0], [[d]×, −I]]`, `D_b = [[J_r⁻¹(φ), 0], [0, R_aᵀR_b]]`.
+pub fn local_jacobians(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (Matrix6<f64>, Matrix6<f64>) {
+    let rab = a.rotation.inverse() * b.rotation;
+    let phi = log_so3(&rab);
+    let d = a.rotation.inverse() * (b.translation.vector - a.translation.vector);
+    let mut da = Matrix6::zeros();
+    da.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(-jr_inv_so3(&(-phi))));
+    da.fixed_view_mut::<3, 3>(3, 0).copy_from(&hat(&d));
+    da.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(-Matrix3::identity()));
+    let mut db = Matrix6::zeros();
+    db.fixed_view_mut::<3, 3>(0, 0).copy_from(&jr_inv_so3(&phi));
+    db.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&rab.to_rotation_matrix().into_inner());
+    (da, db)
+}
+
+/// Roll, pitch, yaw (ZYX, `R = Rz(yaw) Ry(pitch) Rx(roll)`) of a rotation.
+#[inline]
+pub fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (r, p, y) = q.euler_angles();
+    Vector3::new(r, p, y)
+}
+
+/// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of ZYX angles `[roll, pitch, yaw]`.
+#[inline]
+pub fn from_rpy(a: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(a.x, a.y, a.z)
+}
+
+/// ZYX Euler-rate matrix `E(rpy)`: the world angular velocity is
+/// `ω = E · d[roll, pitch, yaw]/dt`, columns `Rz Ry x̂`, `Rz ŷ`, `ẑ`:
+/// `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]` (θ pitch, ψ yaw).
+pub fn euler_rate(a: &Vector3<f64>) -> Matrix3<f64> {
+    let (st, ct) = a.y.sin_cos();
+    let (sp, cp) = a.z.sin_cos();
+    Matrix3::new(cp * ct, -sp, 0.0, sp * ct, cp, 0.0, -st, 0.0, 1.0)
+}
+
+/// `E(rpy)⁻¹ = (1/cθ) [[cψ, sψ, 0], [−sψcθ, cψcθ, 0], [cψsθ, sψsθ, cθ]]`,
+/// singular at pitch = ±90° (the Euler-angle singularity the ESKF avoids).
+pub fn euler_rate_inv(a: &Vector3<f64>) -> Matrix3<f64> {
+    let (st, ct) = a.y.sin_cos();
+    let (sp, cp) = a.z.sin_cos();
+    Matrix3::new(
+        cp / ct,
+        sp / ct,
+        0.0,
+        -sp,
+        cp,
+        0.0,
+        cp * st / ct,
+        sp * st / ct,
+        1.0,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,5 +257,33 @@ mod tests {
         assert!((wrap(-3.5) - (-3.5 + std::f64::consts::TAU)).abs() < 1e-15);
         assert_eq!(wrap(0.25), 0.25);
         assert!((wrap(std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-15);
+    }
+
+    #[test]
+    fn local_jacobians_match_differences() {
+        let a = pose([0.3, -0.2, 1.1, 0.5, -1.0, 2.0]);
+        let b = pose([-0.7, 0.4, 0.2, 0.1, 0.3, -0.6]);
+        let (da, db) = local_jacobians(&a, &b);
+        let l0 = local(&a, &b);
+        let na = num_jac(|e| local(&retract(&a, e), &b) - l0);
+        let nb = num_jac(|e| local(&a, &retract(&b, e)) - l0);
+        assert!((na - da).amax() < 1e-8, "{na} {da}");
+        assert!((nb - db).amax() < 1e-8, "{nb} {db}");
+    }
+
+    #[test]
+    fn euler_rates() {
+        let a = Vector3::new(0.3, -0.4, 2.9);
+        let e = euler_rate(&a);
+        assert!((e * euler_rate_inv(&a) - Matrix3::identity()).amax() < 1e-12);
+        // world angular velocity of a small Euler change: Exp(E δ) R ≈ R(rpy + δ)
+        let h = 1e-6;
+        for c in 0..3 {
+            let mut d = Vector3::zeros();
+            d[c] = h;
+            let w = log_so3(&(from_rpy(&(a + d)) * from_rpy(&(a - d)).inverse())) / (2.0 * h);
+            assert!((w - e.column(c)).amax() < 1e-8);
+        }
+        assert!((rpy(&from_rpy(&a)) - a).amax() < 1e-12);
     }
 }

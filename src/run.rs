@@ -1,6 +1,7 @@
 //! Running a scene: build the contact model, simulate, summarise, write the
 //! output files.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -10,6 +11,8 @@ use serde::Serialize;
 use crate::contact::analytic::AnalyticContact;
 use crate::contact::physics::{PhysicsContact, PhysicsOptions};
 use crate::contact::{ContactModel, ModelKind, NoContact};
+use crate::estimation::metrics::{self, Metrics};
+use crate::estimation::pipeline::{self, Evaluation};
 use crate::gait::{self, End};
 use crate::output::write_atomic;
 use crate::pipe;
@@ -135,6 +138,41 @@ pub struct Summary {
     pub evaluations: usize,
     /// Wall-clock time of the simulation (s); the only non-reproducible field.
     pub wall_time_s: f64,
+    /// Scores by estimator (scenes with `[imu]` or `[estimators]`): one
+    /// seed's [`Metrics`], or with several seeds the mean of each metric
+    /// and its sample standard deviation as `<metric>_std`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimators: Option<BTreeMap<String, serde_json::Value>>,
+    /// Estimation details: IMU, skipped estimators, seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimation: Option<EstimationInfo>,
+}
+
+/// Estimation details of a run or of a set of seeds.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct EstimationInfo {
+    /// IMU model name, if any.
+    pub imu_model: Option<String>,
+    /// IMU output kind, if any.
+    pub imu_kind: Option<String>,
+    /// IMU readings lost (first seed).
+    pub imu_lost: usize,
+    /// Estimators asked for but skipped: `[name, reason]`.
+    pub skipped: Vec<[String; 2]>,
+    /// Seeds run (the first is the one the CSV files show).
+    pub seeds: Vec<u64>,
+    /// Every seed's scores (only with several seeds).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub per_seed: Vec<SeedScores>,
+}
+
+/// One seed's scores.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SeedScores {
+    /// Seed.
+    pub seed: u64,
+    /// Scores by estimator.
+    pub estimators: BTreeMap<String, Metrics>,
 }
 
 /// Summarise a run.
@@ -185,6 +223,8 @@ pub fn summarise(scene: &Scene, kind: ModelKind, run: &Run, wall_time_s: f64) ->
             .count(),
         evaluations: run.evaluations,
         wall_time_s,
+        estimators: None,
+        estimation: None,
     }
 }
 
@@ -337,4 +377,126 @@ pub fn write_outputs(
     write(&dir.join("clearance.csv"), clearance_csv(run).as_bytes())?;
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
+}
+
+/// One simulated and estimated seed.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The simulation.
+    pub run: Run,
+    /// Its summary (with the estimators' scores).
+    pub summary: Summary,
+    /// Estimation, if the scene asks for it.
+    pub eval: Option<Evaluation>,
+}
+
+fn info(scene: &Scene, eval: &Evaluation, seeds: Vec<u64>) -> EstimationInfo {
+    EstimationInfo {
+        imu_model: scene.imu.as_ref().map(|i| i.model.name.clone()),
+        imu_kind: scene.imu.as_ref().map(|i| i.kind.name().to_string()),
+        imu_lost: eval.imu.as_ref().map_or(0, |d| d.lost()),
+        skipped: eval
+            .skipped
+            .iter()
+            .map(|(a, b)| [a.clone(), b.clone()])
+            .collect(),
+        seeds,
+        per_seed: Vec::new(),
+    }
+}
+
+/// Simulate a scene and run its estimators.
+pub fn simulate_and_estimate(
+    scene: &Scene,
+    kind: ModelKind,
+    progress: impl FnMut(usize, usize),
+) -> Result<Outcome, RunError> {
+    let (run, mut summary) = simulate(scene, kind, progress)?;
+    let eval = pipeline::evaluate_scene(scene, &run);
+    if let Some(e) = &eval {
+        summary.estimators = Some(
+            e.metrics
+                .iter()
+                .map(|(k, m)| {
+                    (
+                        k.clone(),
+                        serde_json::to_value(m).expect("metrics serialise"),
+                    )
+                })
+                .collect(),
+        );
+        summary.estimation = Some(info(scene, e, vec![scene.seed]));
+    }
+    Ok(Outcome { run, summary, eval })
+}
+
+/// Run seeds `scene.seed, scene.seed + 1, …` (`n` of them) in parallel
+/// (rayon). The returned summary is the first seed's, with `estimators`
+/// holding the mean and standard deviation of every metric over the seeds
+/// and `estimation.per_seed` every seed's scores.
+pub fn run_seeds(
+    scene: &Scene,
+    kind: ModelKind,
+    n: usize,
+) -> Result<(Vec<Outcome>, Summary), RunError> {
+    use rayon::prelude::*;
+    let seeds: Vec<u64> = (0..n.max(1) as u64)
+        .map(|i| scene.seed.wrapping_add(i))
+        .collect();
+    let outcomes: Vec<Outcome> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut sc = scene.clone();
+            sc.seed = seed;
+            simulate_and_estimate(&sc, kind, |_, _| {})
+        })
+        .collect::<Result<_, _>>()?;
+    let mut summary = outcomes[0].summary.clone();
+    if n > 1 {
+        if let Some(e) = &outcomes[0].eval {
+            let tables: Vec<&BTreeMap<String, Metrics>> = outcomes
+                .iter()
+                .filter_map(|o| o.eval.as_ref().map(|e| &e.metrics))
+                .collect();
+            summary.estimators = Some(
+                metrics::aggregate_all(&tables)
+                    .into_iter()
+                    .map(|(k, v)| (k, serde_json::Value::Object(v)))
+                    .collect(),
+            );
+            let mut inf = info(scene, e, seeds.clone());
+            inf.per_seed = outcomes
+                .iter()
+                .zip(&seeds)
+                .filter_map(|(o, s)| {
+                    o.eval.as_ref().map(|e| SeedScores {
+                        seed: *s,
+                        estimators: e.metrics.clone(),
+                    })
+                })
+                .collect();
+            summary.estimation = Some(inf);
+        }
+    }
+    Ok((outcomes, summary))
+}
+
+/// Write `imu.csv`, `truth.csv` and `estimates.csv` into `dir`.
+pub fn write_estimation(
+    dir: &Path,
+    scene: &Scene,
+    run: &Run,
+    eval: &Evaluation,
+) -> Result<(), RunError> {
+    if let Some(d) = &eval.imu {
+        write(
+            &dir.join("imu.csv"),
+            crate::sensors::imu::csv(d, scene.gait.sample_period).as_bytes(),
+        )?;
+    }
+    write(&dir.join("truth.csv"), pipeline::truth_csv(run).as_bytes())?;
+    write(
+        &dir.join("estimates.csv"),
+        pipeline::estimates_csv(eval, run).as_bytes(),
+    )
 }

@@ -38,6 +38,17 @@
 //! actuator_noise = 2e-4        # white noise per sample (m)
 //! actuator_walk = 1e-4         # random walk (m/√s): slack, creep
 //!
+//! [imu]                   # optional: IMUs on both end disks (crate::sensors::imu)
+//! model = "../models/imu/bmi088.toml"
+//! kind = "orientation"    # orientation | raw | both
+//! [imu.top]               # mount pose in the disk frame (default identity)
+//! position = [0.0, 0.0, 0.0]
+//! rpy = [0.0, 0.0, 0.0]
+//!
+//! [estimators]            # optional (crate::estimation::config)
+//! run = ["model_only", "imu_only", "ekf", "eskf"]
+//! actuator_noise = 5e-6   # what the estimators assume
+//!
 //! [contact]
 //! model = "physics"       # analytic | physics
 //! bodies = "whole"        # tip | whole
@@ -57,11 +68,13 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vect
 use crate::body;
 use crate::contact::ModelKind;
 use crate::contact::analytic::AnalyticContact;
+use crate::estimation::config::{self as estconfig, EstimatorsSpec};
 use crate::gait::{self, Bodies, Cycle, End, Gait, Profile};
 use crate::input::{InputError, Problems, Table, read_toml};
 use crate::kinematics::Tendons;
 use crate::model::RobotModel;
 use crate::pipe::{Centreline, Pipe, Segment};
+use crate::sensors::imu::{self, ImuSpec};
 use crate::sim::Rule;
 
 /// The pipe of a scene.
@@ -136,6 +149,10 @@ pub struct Scene {
     pub contact: ContactSpec,
     /// Seed of every random draw.
     pub seed: u64,
+    /// IMUs on the end disks, if any.
+    pub imu: Option<ImuSpec>,
+    /// Estimators to run, if the scene says.
+    pub estimators: Option<EstimatorsSpec>,
 }
 
 impl Scene {
@@ -703,7 +720,29 @@ fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
         r
     });
 
+    let imu = t.opt_table("imu").and_then(|it| {
+        let r = imu::read_spec(dir, &it);
+        it.finish();
+        r
+    });
+    let estimators = t.opt_table("estimators").and_then(|et| {
+        let r = estconfig::read(&et);
+        et.finish();
+        r
+    });
+    if (t.has("imu") || t.has("estimators"))
+        && gait.as_ref().is_some_and(|g| g.profile == Profile::Paper)
+    {
+        t.problem(
+            "gait.profile",
+            "\"paper\"",
+            "estimation ([imu], [estimators]) needs the exact profile: the paper's anchors are positions only",
+        );
+    }
+
     Some(Scene {
+        imu,
+        estimators,
         truth,
         name,
         description,

@@ -39,6 +39,11 @@ pub struct RunArgs {
     /// Override the scene's seed.
     #[arg(long)]
     seed: Option<u64>,
+    /// Run this many seeds (seed, seed + 1, …) in parallel and report the
+    /// mean ± std of every estimator metric; per-sample files are the first
+    /// seed's.
+    #[arg(long, default_value_t = 1)]
+    seeds: usize,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -113,6 +118,9 @@ fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Scene> {
 
 pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let mut scene = load(&a.scene, a.seed)?;
+    if a.seeds == 0 {
+        return Err(super::BadInput("--seeds must be at least 1".into()).into());
+    }
     let kind = a
         .contact
         .map(ModelKind::from)
@@ -121,10 +129,84 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-    let (r, summary) = simulate(&scene, kind, a.quiet)?;
-    run::write_outputs(&dir, &scene, &r, &summary)?;
+    let (outcome, summary) = if a.seeds == 1 {
+        let pb = bar(a.quiet, scene.gait.cycles.len(), kind.name());
+        let o = run::simulate_and_estimate(&scene, kind, |done, _| pb.set_position(done as u64))?;
+        pb.finish_and_clear();
+        let s = o.summary.clone();
+        (o, s)
+    } else {
+        if !a.quiet {
+            eprintln!(
+                "running {} seeds from {} ({} contact)…",
+                a.seeds,
+                scene.seed,
+                kind.name()
+            );
+        }
+        let (mut list, s) = run::run_seeds(&scene, kind, a.seeds)?;
+        (list.swap_remove(0), s)
+    };
+    run::write_outputs(&dir, &scene, &outcome.run, &summary)?;
+    if let Some(e) = &outcome.eval {
+        run::write_estimation(&dir, &scene, &outcome.run, e)?;
+    }
     print_summary(&summary, &dir);
+    print_estimators(&summary, a.seeds);
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_estimators(s: &Summary, seeds: usize) {
+    let Some(est) = &s.estimators else {
+        return;
+    };
+    if let Some(info) = &s.estimation {
+        println!(
+            "  estimation: IMU {} ({}), {} reading(s) lost{}",
+            info.imu_model.as_deref().unwrap_or("none"),
+            info.imu_kind.as_deref().unwrap_or("-"),
+            info.imu_lost,
+            if seeds > 1 {
+                format!(", mean ± std over {seeds} seeds")
+            } else {
+                String::new()
+            }
+        );
+        for [name, why] in &info.skipped {
+            println!("  skipped {name}: {why}");
+        }
+    }
+    println!(
+        "  {:<11} {:>21} {:>15} {:>21} {:>12} {:>14} {:>14}",
+        "estimator",
+        "rmse pos [mm]",
+        "[% length]",
+        "rmse rot [deg]",
+        "max rot",
+        "NEES mean",
+        "NEES in 95 %"
+    );
+    let f = |v: &serde_json::Value, k: &str, scale: f64, prec: usize| -> String {
+        match v.get(k).and_then(|x| x.as_f64()) {
+            Some(x) => match v.get(format!("{k}_std")).and_then(|x| x.as_f64()) {
+                Some(sd) => format!("{:.p$} ± {:.p$}", x * scale, sd * scale, p = prec),
+                None => format!("{:.p$}", x * scale, p = prec),
+            },
+            None => "-".into(),
+        }
+    };
+    for (name, v) in est {
+        println!(
+            "  {:<11} {:>21} {:>15} {:>21} {:>12} {:>14} {:>14}",
+            name,
+            f(v, "rmse_position", 1e3, 3),
+            f(v, "rmse_position_pct", 1.0, 2),
+            f(v, "rmse_orientation_deg", 1.0, 3),
+            f(v, "max_orientation_deg", 1.0, 2),
+            f(v, "nees_mean", 1.0, 1),
+            f(v, "nees_in_bounds", 1.0, 3),
+        );
+    }
 }
 
 fn switch_samples(r: &Run) -> Vec<usize> {

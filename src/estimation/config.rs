@@ -1,0 +1,230 @@
+//! The scene's `[estimators]` section: which estimators run, and what
+//! they assume.
+//!
+//! ```toml
+//! [estimators]
+//! run = ["model_only", "imu_only", "ekf", "eskf"]  # default: every one the IMU allows
+//! actuator_noise = 5e-6   # assumed white noise of the tendon lengths, σ per sample (m)
+//! actuator_walk = 2e-5    # assumed random walk of the tendon lengths (m/√s)
+//! [estimators.ekf]
+//! prediction = "transport"  # transport | increment (see ekf::Ekf::predict)
+//! q_scale = 1.0           # scales the process noise Q
+//! r_scale = 1.0           # scales the measurement noise R
+//! [estimators.eskf]
+//! walk_states = true      # estimate the tendon-length walk (slack, creep)
+//! calibration = [0.03, 0.02, 0.001]  # prior σ of each section's tendon-radius
+//!                         # scale, arc-length scale and link offset (m); omit: none
+//! calibration_common = [0.0, 0.0, 0.0]  # prior σ of the part shared by all sections
+//! calibration_consider = true  # consider states: carried, never updated
+//! use_gyro = true         # gyro propagation and bias states (raw IMU)
+//! use_orientation = true  # AHRS orientation updates and bias states
+//! ```
+//!
+//! Without `[estimators]` (but with `[imu]`) every estimator runs with the
+//! defaults below. Estimators that need an IMU output the scene does not
+//! have are skipped (and listed as skipped): `imu_only` and `ekf` need the
+//! orientation output, `eskf` runs on whatever the IMU gives (on the model
+//! alone without an IMU).
+
+use crate::input::Table;
+
+/// An estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Kind {
+    /// Nominal PCC dead reckoning.
+    ModelOnly,
+    /// IMU orientation with the model's position.
+    ImuOnly,
+    /// The paper's EKF, done right.
+    Ekf,
+    /// Error-state EKF on SE(3).
+    Eskf,
+}
+
+impl Kind {
+    /// Every estimator, in output order.
+    pub const ALL: [Kind; 4] = [Kind::ModelOnly, Kind::ImuOnly, Kind::Ekf, Kind::Eskf];
+
+    /// Name in scene files and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::ModelOnly => "model_only",
+            Kind::ImuOnly => "imu_only",
+            Kind::Ekf => "ekf",
+            Kind::Eskf => "eskf",
+        }
+    }
+}
+
+/// How the EKF carries its state from one sample to the next
+/// ([`super::ekf::Ekf::predict`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Prediction {
+    /// The deviation from the model persists as a tendon error (default).
+    Transport,
+    /// The model's increment is applied to the state.
+    Increment,
+}
+
+/// EKF tuning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EkfConfig {
+    /// Prediction form.
+    pub prediction: Prediction,
+    /// Scale of the process noise.
+    pub q_scale: f64,
+    /// Scale of the measurement noise.
+    pub r_scale: f64,
+}
+
+/// ESKF options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EskfConfig {
+    /// Tendon-walk states.
+    pub walk_states: bool,
+    /// Prior σ of the calibration states `[δr, δs, δL]`, if any.
+    pub calibration: Option<[f64; 3]>,
+    /// Prior σ of the part of the calibration common to every section.
+    pub calibration_common: [f64; 3],
+    /// Carry the calibration as consider states (never updated).
+    pub calibration_consider: bool,
+    /// Use the gyroscope when the IMU gives raw output.
+    pub use_gyro: bool,
+    /// Use the AHRS orientation when the IMU gives it.
+    pub use_orientation: bool,
+}
+
+/// The `[estimators]` section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorsSpec {
+    /// Which estimators to run (output order).
+    pub run: Vec<Kind>,
+    /// Assumed actuator white noise σ (m).
+    pub actuator_noise: f64,
+    /// Assumed actuator random walk (m/√s).
+    pub actuator_walk: f64,
+    /// EKF tuning.
+    pub ekf: EkfConfig,
+    /// ESKF options.
+    pub eskf: EskfConfig,
+}
+
+impl Default for EstimatorsSpec {
+    fn default() -> Self {
+        Self {
+            run: Kind::ALL.to_vec(),
+            actuator_noise: 1e-5,
+            actuator_walk: 1e-5,
+            ekf: EkfConfig {
+                prediction: Prediction::Transport,
+                q_scale: 1.0,
+                r_scale: 1.0,
+            },
+            eskf: EskfConfig {
+                walk_states: true,
+                calibration: None,
+                calibration_common: [0.0; 3],
+                calibration_consider: true,
+                use_gyro: true,
+                use_orientation: true,
+            },
+        }
+    }
+}
+
+fn bool_field(t: &Table<'_>, key: &'static str, default: bool) -> bool {
+    match t.raw(key) {
+        None => default,
+        Some(toml::Value::Boolean(b)) => *b,
+        Some(v) => {
+            t.problem(key, crate::input::show(v), "must be true or false");
+            default
+        }
+    }
+}
+
+/// Read `[estimators]`.
+pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
+    let mut spec = EstimatorsSpec::default();
+    if let Some(v) = t.raw("run") {
+        let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
+        match v {
+            toml::Value::Array(items) => {
+                let mut run = Vec::new();
+                for (i, item) in items.iter().enumerate() {
+                    match item
+                        .as_str()
+                        .and_then(|s| Kind::ALL.iter().find(|k| k.name() == s))
+                    {
+                        Some(k) if !run.contains(k) => run.push(*k),
+                        Some(_) => t.problems().push(
+                            format!("{}[{i}]", t.path("run")),
+                            crate::input::show(item),
+                            "listed twice",
+                        ),
+                        None => t.problems().push(
+                            format!("{}[{i}]", t.path("run")),
+                            crate::input::show(item),
+                            format!("must be one of {}", names.join(", ")),
+                        ),
+                    }
+                }
+                run.sort();
+                spec.run = run;
+            }
+            other => t.problem(
+                "run",
+                crate::input::show(other),
+                format!("must be a list of estimator names ({})", names.join(", ")),
+            ),
+        }
+    }
+    if let Some(x) = t.opt_f64_min("actuator_noise", false) {
+        spec.actuator_noise = x;
+    }
+    if let Some(x) = t.opt_f64_min("actuator_walk", false) {
+        spec.actuator_walk = x;
+    }
+    if let Some(e) = t.opt_table("ekf") {
+        if let Some(p) = e.opt_choice("prediction", &["transport", "increment"]) {
+            spec.ekf.prediction = if p == "increment" {
+                Prediction::Increment
+            } else {
+                Prediction::Transport
+            };
+        }
+        if let Some(x) = e.opt_f64_min("q_scale", true) {
+            spec.ekf.q_scale = x;
+        }
+        if let Some(x) = e.opt_f64_min("r_scale", true) {
+            spec.ekf.r_scale = x;
+        }
+        e.finish();
+    }
+    if let Some(e) = t.opt_table("eskf") {
+        spec.eskf.walk_states = bool_field(&e, "walk_states", true);
+        spec.eskf.use_gyro = bool_field(&e, "use_gyro", true);
+        spec.eskf.use_orientation = bool_field(&e, "use_orientation", true);
+        spec.eskf.calibration_consider = bool_field(&e, "calibration_consider", true);
+        if let Some(c) = e.opt_f64_array::<3>("calibration_common") {
+            if c.iter().any(|x| *x < 0.0) {
+                e.problem(
+                    "calibration_common",
+                    format!("{c:?}"),
+                    "every σ must be ≥ 0",
+                );
+            } else {
+                spec.eskf.calibration_common = c;
+            }
+        }
+        if let Some(c) = e.opt_f64_array::<3>("calibration") {
+            if c.iter().any(|x| *x < 0.0) {
+                e.problem("calibration", format!("{c:?}"), "every σ must be ≥ 0");
+            } else {
+                spec.eskf.calibration = Some(c);
+            }
+        }
+        e.finish();
+    }
+    Some(spec)
+}

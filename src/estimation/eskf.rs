@@ -1,0 +1,913 @@
+//! Error-state EKF on SE(3).
+//!
+//! Nominal state: the anchored disk's world pose `A` and the free disk's
+//! pose `X` in the anchored disk's frame (isometries, unit quaternions),
+//! plus vectors: AHRS orientation biases `b_d` and gyro biases `β_d` of
+//! both IMUs, the tendon-length walk `w` (slack, creep; one per tendon) and
+//! the calibration `θ` (per section `[δr, δs, δL]`, [`super::model`]).
+//! Error state (dimension 12 + 6 + 6 + 3N + 3N, the optional blocks
+//! present when enabled and fed): `[δA; δX; δb; δβ; δw; δθ]` with
+//! `A_true = A ⊕ δA`, `X_true = X ⊕ δX` ([`lie::retract`], rotation
+//! first). No Euler angles anywhere, so no singularity.
+//!
+//! * Propagation, each sample: `X ← X · Δ` with the model increment
+//!   `Δ = g(u_{k−1}+w; θ)⁻¹ g(u_k+w; θ)`, or with the rotation from the
+//!   free IMU's gyro `Δ = (Exp(M_R(ω̃ − β) dt), Δp_model)` (raw IMU);
+//!   `δX ← J_l(Δ) δX − [J_r(ω dt) M_R dt; 0] δβ` (`J_l` =
+//!   [`lie::compose_jac_left`]), `A` fixed (anchored), biases and walk are
+//!   random walks, `θ` constant.
+//! * Updates, each sample: the PCC model as a measurement,
+//!   `0 = local(g(u + w; θ), X) − J n` (n the actuator white noise);
+//!   each IMU's AHRS orientation `Log(R̃_d R̂_dᵀ) = b_d + R̂_d δφ_d + n`
+//!   (world frame, absolute: both disks); the anchored IMU's gyro reads
+//!   its bias (`ω̃ = β + n`, the disk is still).
+//! * Rebase at a switch: `A ← A·X`, `X ← X⁻¹`, and the error state maps
+//!   exactly by `δA' = J_l(X) δA + δX`, `δX' = J_inv(X) δX`
+//!   ([`lie::inverse_jac`]), keeping every correlation.
+//! * World estimates: anchored disk `A` (covariance `P_AA`); free disk
+//!   `A·X` with `[J_l(X) I] P_{AX,AX} [J_l(X) I]ᵀ`.
+//!
+//! Covariance updates use the Joseph form, valid for any gain, evaluated in
+//! `O(n²m)` as `P − K Uᵀ − U Kᵀ + K S Kᵀ` (`U = P Hᵀ`, `H` kept as column
+//! blocks). With `calibration_consider` (default) the calibration states
+//! are *consider* states (Schmidt–Kalman): their rows of `K` are zero, so
+//! they are never updated but their uncertainty and correlations are
+//! carried; the calibration is observable only weakly (through products
+//! with the walk) and an EKF estimate of it is biased.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+
+use super::config::EskfConfig;
+use super::model::{Calib, TangentJac, calibrated, relative_jacobians};
+use super::track::{Estimate, Inputs, Track};
+use crate::gait::End;
+use crate::kinematics::Tendons;
+use crate::lie;
+use crate::model::SectionModel;
+use crate::sensors::imu::{BIAS_TIME, ImuData, ImuSpec};
+
+/// Where each block of the error state lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// State dimension.
+    pub n: usize,
+    /// AHRS biases (bottom 3, top 3).
+    pub ahrs: Option<usize>,
+    /// Gyro biases (bottom 3, top 3).
+    pub gyro: Option<usize>,
+    /// Tendon walk (3N).
+    pub walk: Option<usize>,
+    /// Calibration (3N).
+    pub calib: Option<usize>,
+}
+
+impl Layout {
+    /// Build a layout for `sections` sections.
+    pub fn new(sections: usize, ahrs: bool, gyro: bool, walk: bool, calib: bool) -> Self {
+        let mut n = 12;
+        let mut take = |on: bool, w: usize| {
+            on.then(|| {
+                n += w;
+                n - w
+            })
+        };
+        let ahrs = take(ahrs, 6);
+        let gyro = take(gyro, 6);
+        let walk = take(walk, 3 * sections);
+        let calib = take(calib, 3 * sections);
+        Self {
+            n,
+            ahrs,
+            gyro,
+            walk,
+            calib,
+        }
+    }
+}
+
+/// What the ESKF assumes about its sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assumptions {
+    /// Actuator white noise σ (m).
+    pub noise: f64,
+    /// Actuator random walk (m/√s).
+    pub walk: f64,
+    /// Sample period (s).
+    pub dt: f64,
+}
+
+/// A column block of a measurement Jacobian: first column, block.
+pub type Block = (usize, DMatrix<f64>);
+
+/// A linearized measurement: innovation `ν = z − h(x̂)`, `H` (column
+/// blocks, `ν ≈ H δx + noise`) and the noise covariance `R`.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// Innovation.
+    pub nu: DVector<f64>,
+    /// Jacobian blocks.
+    pub h: Vec<Block>,
+    /// Noise covariance.
+    pub r: DMatrix<f64>,
+}
+
+fn to_dyn(m: &TangentJac) -> DMatrix<f64> {
+    DMatrix::from_iterator(6, m.ncols(), m.iter().copied())
+}
+
+fn to_dyn6(m: &Matrix6<f64>) -> DMatrix<f64> {
+    DMatrix::from_iterator(6, 6, m.iter().copied())
+}
+
+/// The error-state EKF.
+#[derive(Debug, Clone)]
+pub struct Eskf<'a> {
+    nominal: &'a [SectionModel],
+    secs: Vec<SectionModel>,
+    /// State layout.
+    pub layout: Layout,
+    /// Anchored disk's world pose.
+    pub anchor: Isometry3<f64>,
+    /// Free disk in the anchored disk's frame.
+    pub x: Isometry3<f64>,
+    /// Which disk is anchored.
+    pub anchored: End,
+    /// AHRS biases (world rotation vectors), bottom and top.
+    pub ahrs_bias: [Vector3<f64>; 2],
+    /// Gyro biases (IMU frames), bottom and top.
+    pub gyro_bias: [Vector3<f64>; 2],
+    /// Tendon walk estimate (m).
+    pub walk: Vec<Tendons>,
+    /// Calibration estimate.
+    pub calib: Vec<Calib>,
+    /// Error-state covariance.
+    pub p: DMatrix<f64>,
+    asm: Assumptions,
+    consider: bool,
+    imu: Option<ImuSpec>,
+    prev_u: Vec<Tendons>,
+    jt: TangentJac,
+    jp: TangentJac,
+    tmp: Vec<Tendons>,
+}
+
+const FLOOR: f64 = 1e-14;
+
+impl<'a> Eskf<'a> {
+    /// Start with the bottom/top anchored at `anchor` and lengths `u0`.
+    /// `imu`: the IMU spec when readings will be given (which blocks exist
+    /// follows `cfg` and the IMU kind).
+    pub fn new(
+        nominal: &'a [SectionModel],
+        cfg: &EskfConfig,
+        asm: Assumptions,
+        imu: Option<&ImuSpec>,
+        anchored: End,
+        u0: &[Tendons],
+        anchor: Isometry3<f64>,
+    ) -> Self {
+        let ns = nominal.len();
+        let ahrs = imu.is_some_and(|s| s.kind.orientation()) && cfg.use_orientation;
+        let gyro = imu.is_some_and(|s| s.kind.raw()) && cfg.use_gyro;
+        let layout = Layout::new(
+            ns,
+            ahrs,
+            gyro,
+            cfg.walk_states && asm.walk > 0.0,
+            cfg.calibration.is_some(),
+        );
+        let mut e = Self {
+            nominal,
+            secs: nominal.to_vec(),
+            layout,
+            anchor,
+            x: Isometry3::identity(),
+            anchored,
+            ahrs_bias: [Vector3::zeros(); 2],
+            gyro_bias: [Vector3::zeros(); 2],
+            walk: vec![[0.0; 3]; ns],
+            calib: vec![[0.0; 3]; ns],
+            p: DMatrix::zeros(layout.n, layout.n),
+            asm,
+            consider: cfg.calibration_consider,
+            imu: imu.cloned(),
+            prev_u: u0.to_vec(),
+            jt: TangentJac::zeros(3 * ns),
+            jp: TangentJac::zeros(3 * ns),
+            tmp: Vec::with_capacity(ns),
+        };
+        let n2 = asm.noise * asm.noise;
+        let with_p = layout.calib.is_some();
+        let g = e.model(u0, with_p);
+        e.x = g;
+        // δX = J n + J_θ δθ at the start (the walk starts at zero)
+        let jt = DMatrix::from_iterator(6, 3 * ns, e.jt.iter().copied());
+        e.p.view_mut((6, 6), (6, 6))
+            .copy_from(&(&jt * jt.transpose() * n2));
+        if let (Some(c), Some(sig)) = (layout.calib, cfg.calibration) {
+            // per-section σ² on the diagonal, the common part's σ² between sections
+            let com = cfg.calibration_common;
+            let mut s = DMatrix::zeros(3 * ns, 3 * ns);
+            for k in 0..ns {
+                for j in 0..ns {
+                    for i in 0..3 {
+                        s[(3 * k + i, 3 * j + i)] =
+                            com[i] * com[i] + if k == j { sig[i] * sig[i] } else { 0.0 };
+                    }
+                }
+            }
+            let jp = DMatrix::from_iterator(6, 3 * ns, e.jp.iter().copied());
+            let pxt = &jp * &s;
+            let pxx = &pxt * jp.transpose();
+            let cur = e.p.view((6, 6), (6, 6)).clone_owned();
+            e.p.view_mut((6, 6), (6, 6)).copy_from(&(cur + pxx));
+            e.p.view_mut((6, c), (6, 3 * ns)).copy_from(&pxt);
+            e.p.view_mut((c, 6), (3 * ns, 6))
+                .copy_from(&pxt.transpose());
+            e.p.view_mut((c, c), (3 * ns, 3 * ns)).copy_from(&s);
+        }
+        if let (Some(b), Some(s)) = (layout.ahrs, imu) {
+            for d in 0..2 {
+                for i in 0..3 {
+                    e.p[(b + 3 * d + i, b + 3 * d + i)] = s.model.ahrs.bias[i].powi(2);
+                }
+            }
+        }
+        if let (Some(b), Some(s)) = (layout.gyro, imu) {
+            for i in 0..6 {
+                e.p[(b + i, b + i)] = s.model.gyro.bias_initial.powi(2);
+            }
+        }
+        for i in 0..layout.n {
+            e.p[(i, i)] += FLOOR;
+        }
+        e
+    }
+
+    /// `g(u + w; θ)` with its Jacobians in `self.jt` (and `self.jp`).
+    fn model(&mut self, u: &[Tendons], with_params: bool) -> Isometry3<f64> {
+        self.tmp.clear();
+        self.tmp.extend(
+            u.iter()
+                .zip(&self.walk)
+                .map(|(a, w)| [a[0] + w[0], a[1] + w[1], a[2] + w[2]]),
+        );
+        calibrated(self.nominal, &self.calib, &mut self.secs);
+        let jp = with_params.then_some(&mut self.jp);
+        relative_jacobians(
+            &self.secs,
+            self.anchored,
+            &self.tmp,
+            &self.calib,
+            &mut self.jt,
+            jp,
+        )
+    }
+
+    fn free_disk(&self) -> usize {
+        match self.anchored {
+            End::Bottom => 1,
+            End::Top => 0,
+        }
+    }
+
+    /// Move the nominal `X` to the lengths `u` and return the rows of `Φ`
+    /// for `δX` (6 × n; every other row of `Φ` is the identity's) and the
+    /// tendon Jacobian at `u` (6 × 3N). `gyro`: used when given and the
+    /// gyro blocks exist.
+    ///
+    /// The increment depends on the walk and the calibration,
+    /// `δΔ = (J_k − J_l(Δ) J_{k−1}) [δw; δθ]` (right perturbations of
+    /// `Δ = g_{k−1}⁻¹ g_k`), so `Φ` carries those columns too: an increment
+    /// computed with estimated parameters is not exact information.
+    pub fn transition(
+        &mut self,
+        u: &[Tendons],
+        gyro: Option<Vector3<f64>>,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let dt = self.asm.dt;
+        let n = self.layout.n;
+        let with_p = self.layout.calib.is_some();
+        let prev = std::mem::take(&mut self.prev_u);
+        let g0 = self.model(&prev, with_p);
+        let jt0 = to_dyn(&self.jt);
+        let jp0 = to_dyn(&self.jp);
+        let g1 = self.model(u, with_p);
+        self.prev_u = u.to_vec();
+        let jt1 = to_dyn(&self.jt);
+        let dmodel = g0.inverse() * g1;
+        let jl_model = to_dyn6(&lie::compose_jac_left(&dmodel));
+        let mut delta = dmodel;
+        let fd = self.free_disk();
+        let mut phi = DMatrix::zeros(6, n);
+        let gyro = match (self.layout.gyro, gyro, &self.imu) {
+            (Some(b), Some(w), Some(s)) => Some((b, w, s.mount(fd).rotation)),
+            _ => None,
+        };
+        if let Some((b, w, m)) = gyro {
+            let mr = m.to_rotation_matrix().into_inner();
+            let omega = mr * (w - self.gyro_bias[fd]) * dt;
+            delta.rotation = lie::exp_so3(&omega);
+            let d = -lie::jr_so3(&omega) * mr * dt;
+            phi.view_mut((0, b + 3 * fd), (3, 3))
+                .copy_from(&DMatrix::from_iterator(3, 3, d.iter().copied()));
+        }
+        let cmat = (delta.rotation.inverse() * dmodel.rotation)
+            .to_rotation_matrix()
+            .into_inner();
+        let cmat = DMatrix::from_iterator(3, 3, cmat.iter().copied());
+        let mut param = |off: Option<usize>, j0: &DMatrix<f64>, j1: &DMatrix<f64>| {
+            if let Some(o) = off {
+                let mut d = j1 - &jl_model * j0;
+                if gyro.is_some() {
+                    // rotation from the gyro; the model's translation seen
+                    // from the gyro's rotation
+                    let pos = &cmat * d.rows(3, 3);
+                    d.rows_mut(3, 3).copy_from(&pos);
+                    d.rows_mut(0, 3).fill(0.0);
+                }
+                phi.view_mut((0, o), (6, d.ncols())).copy_from(&d);
+            }
+        };
+        param(self.layout.walk, &jt0, &jt1);
+        if with_p {
+            let jp1 = to_dyn(&self.jp);
+            param(self.layout.calib, &jp0, &jp1);
+        }
+        self.x *= delta;
+        phi.view_mut((0, 6), (6, 6))
+            .copy_from(&to_dyn6(&lie::compose_jac_left(&delta)));
+        (phi, jt1)
+    }
+
+    /// Propagate to the commanded lengths `u`; `gyro`: the free IMU's gyro
+    /// reading at this sample (used when the gyro blocks exist).
+    /// `P ← Φ P Φᵀ + Q` with `Q`: the white actuator noise of the increment
+    /// on `X` (and the walk when it is not a state), the walk's step `ν`
+    /// jointly on `w` and `X` (`δw += ν`, `δX += J_k ν`), the gyro's angle
+    /// random walk, and the biases' random walks.
+    pub fn predict(&mut self, u: &[Tendons], gyro: Option<Vector3<f64>>) {
+        let dt = self.asm.dt;
+        let used_gyro = self.layout.gyro.is_some() && gyro.is_some();
+        let (phi, jt) = self.transition(u, gyro);
+        // P ← Φ P Φᵀ, Φ = I but for the rows of X
+        let rows = &phi * &self.p;
+        self.p.rows_mut(6, 6).copy_from(&rows);
+        let cols = &self.p * phi.transpose();
+        self.p.columns_mut(6, 6).copy_from(&cols);
+        let q = if self.layout.walk.is_some() {
+            2.0 * self.asm.noise.powi(2)
+        } else {
+            2.0 * self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
+        };
+        let mut qx = &jt * jt.transpose() * q;
+        if let (true, Some(s)) = (used_gyro, &self.imu) {
+            let a = s.model.gyro.noise_density.powi(2) * dt;
+            qx.rows_mut(0, 3).fill(0.0);
+            qx.columns_mut(0, 3).fill(0.0);
+            for i in 0..3 {
+                qx[(i, i)] = a;
+            }
+        }
+        for i in 0..6 {
+            qx[(i, i)] += FLOOR * 1e-2;
+        }
+        let mut px = self.p.view_mut((6, 6), (6, 6));
+        px += qx;
+        if let Some(w) = self.layout.walk {
+            let a = self.asm.walk.powi(2) * dt;
+            let m = self.walk.len() * 3;
+            let mut jq = jt.clone() * a;
+            if used_gyro {
+                jq.rows_mut(0, 3).fill(0.0);
+            }
+            let xx = &jq * jt.transpose();
+            let mut px = self.p.view_mut((6, 6), (6, 6));
+            px += &xx;
+            let mut pxw = self.p.view_mut((6, w), (6, m));
+            pxw += &jq;
+            let mut pwx = self.p.view_mut((w, 6), (m, 6));
+            pwx += jq.transpose();
+            for i in 0..m {
+                self.p[(w + i, w + i)] += a;
+            }
+        }
+        if let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) {
+            for d in 0..2 {
+                for i in 0..3 {
+                    self.p[(b + 3 * d + i, b + 3 * d + i)] += s.model.ahrs.drift[i].powi(2) * dt;
+                }
+            }
+        }
+        if let (Some(b), Some(s)) = (self.layout.gyro, &self.imu) {
+            let a = s.model.gyro.bias_instability.powi(2) / BIAS_TIME * dt;
+            for i in 0..6 {
+                self.p[(b + i, b + i)] += a;
+            }
+        }
+        self.symmetrize();
+    }
+
+    fn symmetrize(&mut self) {
+        let n = self.layout.n;
+        for i in 0..n {
+            for j in 0..i {
+                let m = 0.5 * (self.p[(i, j)] + self.p[(j, i)]);
+                self.p[(i, j)] = m;
+                self.p[(j, i)] = m;
+            }
+        }
+    }
+
+    /// A generic update: innovation, `H` as column blocks, noise.
+    pub fn update(&mut self, m: &Measurement) -> bool {
+        let n = self.layout.n;
+        let k_dim = m.nu.len();
+        // U = P Hᵀ (n × m)
+        let mut u = DMatrix::zeros(n, k_dim);
+        for (c, b) in &m.h {
+            u.gemm(1.0, &self.p.columns(*c, b.ncols()), &b.transpose(), 1.0);
+        }
+        // S = H U + R
+        let mut s = m.r.clone();
+        for (c, b) in &m.h {
+            s.gemm(1.0, b, &u.rows(*c, b.ncols()), 1.0);
+        }
+        let s = 0.5 * (&s + s.transpose());
+        let Some(chol) = s.clone().cholesky() else {
+            return false;
+        };
+        // K = U S⁻¹; consider states (Schmidt) get no gain
+        let mut k = chol.solve(&u.transpose()).transpose();
+        if let (Some(c), true) = (self.layout.calib, self.consider) {
+            let w = 3 * self.calib.len();
+            k.rows_mut(c, w).fill(0.0);
+        }
+        let dx = &k * &m.nu;
+        // Joseph form for any gain, in O(n²m): P ← P − K Uᵀ − U Kᵀ + K S Kᵀ
+        let ks = &k * &s;
+        self.p.gemm(-1.0, &k, &u.transpose(), 1.0);
+        self.p.gemm(-1.0, &u, &k.transpose(), 1.0);
+        self.p.gemm(1.0, &ks, &k.transpose(), 1.0);
+        self.symmetrize();
+        self.inject(&dx);
+        true
+    }
+
+    /// Add a correction to the nominal state.
+    pub fn inject(&mut self, dx: &DVector<f64>) {
+        let v6 = |o: usize| Vector6::from_fn(|i, _| dx[o + i]);
+        self.anchor = lie::retract(&self.anchor, &v6(0));
+        self.x = lie::retract(&self.x, &v6(6));
+        if let Some(b) = self.layout.ahrs {
+            for d in 0..2 {
+                self.ahrs_bias[d] += Vector3::from_fn(|i, _| dx[b + 3 * d + i]);
+            }
+        }
+        if let Some(b) = self.layout.gyro {
+            for d in 0..2 {
+                self.gyro_bias[d] += Vector3::from_fn(|i, _| dx[b + 3 * d + i]);
+            }
+        }
+        if let Some(w) = self.layout.walk {
+            for (k, t) in self.walk.iter_mut().enumerate() {
+                for i in 0..3 {
+                    t[i] += dx[w + 3 * k + i];
+                }
+            }
+        }
+        if let Some(c) = self.layout.calib {
+            for (k, t) in self.calib.iter_mut().enumerate() {
+                for i in 0..3 {
+                    t[i] += dx[c + 3 * k + i];
+                }
+            }
+        }
+    }
+
+    /// The PCC model as a measurement of `X` at the commanded lengths `u`:
+    /// `ν = −local(g(u + w; θ), X)`,
+    /// `H = [D_b on δX, D_a J on δw, D_a J_θ on δθ]` ([`lie::local_jacobians`]),
+    /// `R = D_a J σ_n² Jᵀ D_aᵀ`.
+    pub fn model_measurement(&mut self, u: &[Tendons]) -> Measurement {
+        let with_p = self.layout.calib.is_some();
+        let g = self.model(u, with_p);
+        let (da, db) = lie::local_jacobians(&g, &self.x);
+        let res = lie::local(&g, &self.x);
+        let nu = DVector::from_iterator(6, (-res).iter().copied());
+        let da = to_dyn6(&da);
+        let daj = &da * to_dyn(&self.jt);
+        let mut h: Vec<Block> = vec![(6, to_dyn6(&db))];
+        if let Some(w) = self.layout.walk {
+            h.push((w, daj.clone()));
+        }
+        if let Some(c) = self.layout.calib {
+            h.push((c, &da * to_dyn(&self.jp)));
+        }
+        let mut r = &daj * daj.transpose() * self.asm.noise.powi(2);
+        for i in 0..6 {
+            r[(i, i)] += FLOOR;
+        }
+        Measurement { nu, h, r }
+    }
+
+    /// The PCC model as a measurement (see [`Self::model_measurement`]).
+    pub fn update_model(&mut self, u: &[Tendons]) -> bool {
+        let m = self.model_measurement(u);
+        self.update(&m)
+    }
+
+    /// World orientation estimate of disk `d` (0 bottom, 1 top).
+    fn disk_rotation(&self, d: usize) -> UnitQuaternion<f64> {
+        if d == self.free_disk() {
+            self.anchor.rotation * self.x.rotation
+        } else {
+            self.anchor.rotation
+        }
+    }
+
+    /// An AHRS orientation `q` of disk `d` (disk frame, world):
+    /// `ν = Log(q R̂_dᵀ) − b_d`, `H = [J R̂_A on δφ_A, J R̂_d on δφ_X (free disk),
+    /// I on δb_d]` with `J = J_r⁻¹(Log(q R̂_dᵀ))`.
+    pub fn ahrs_measurement(&self, d: usize, q: &UnitQuaternion<f64>) -> Option<Measurement> {
+        let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) else {
+            return None;
+        };
+        let noise = s.model.ahrs.noise;
+        let rd = self.disk_rotation(d);
+        let r0 = lie::log_so3(&(q * rd.inverse()));
+        let res = r0 - self.ahrs_bias[d];
+        let nu = DVector::from_iterator(3, res.iter().copied());
+        let ji = lie::jr_inv_so3(&r0);
+        let ra = ji * self.anchor.rotation.to_rotation_matrix().into_inner();
+        let rdm = ji * rd.to_rotation_matrix().into_inner();
+        let m3 = |m: Matrix3<f64>| DMatrix::from_iterator(3, 3, m.iter().copied());
+        let mut h: Vec<Block> = vec![(0, m3(ra)), (b + 3 * d, m3(Matrix3::identity()))];
+        if d == self.free_disk() {
+            h.push((6, m3(rdm)));
+        }
+        let r = DMatrix::from_diagonal(&DVector::from_iterator(
+            3,
+            noise.iter().map(|x| x * x + FLOOR),
+        ));
+        Some(Measurement { nu, h, r })
+    }
+
+    /// An AHRS orientation of disk `d` (see [`Self::ahrs_measurement`]).
+    pub fn update_ahrs(&mut self, d: usize, q: &UnitQuaternion<f64>) -> bool {
+        match self.ahrs_measurement(d, q) {
+            Some(m) => self.update(&m),
+            None => false,
+        }
+    }
+
+    /// The anchored IMU's gyro reads its bias: `ω̃ = β + n`.
+    pub fn update_zupt(&mut self, w: &Vector3<f64>) -> bool {
+        let (Some(b), Some(s)) = (self.layout.gyro, &self.imu) else {
+            return false;
+        };
+        let d = 1 - self.free_disk();
+        let res = w - self.gyro_bias[d];
+        let nu = DVector::from_iterator(3, res.iter().copied());
+        let sg = s.model.gyro.noise_density.powi(2) / self.asm.dt + FLOOR;
+        let h: Vec<Block> = vec![(b + 3 * d, DMatrix::identity(3, 3))];
+        let r = DMatrix::identity(3, 3) * sg;
+        self.update(&Measurement { nu, h, r })
+    }
+
+    /// The mode switch: `A ← A·X`, `X ← X⁻¹`, `P ← G P Gᵀ`.
+    pub fn rebase(&mut self) {
+        let g = rebase_jacobian(&self.x);
+        let n = self.layout.n;
+        let g = DMatrix::from_iterator(12, 12, g.iter().copied());
+        let rows = &g * self.p.rows(0, 12);
+        self.p.rows_mut(0, 12).copy_from(&rows);
+        let cols = self.p.columns(0, 12) * g.transpose();
+        self.p.columns_mut(0, 12).copy_from(&cols);
+        let _ = n;
+        self.symmetrize();
+        self.anchor *= self.x;
+        self.x = self.x.inverse();
+        self.anchored = self.anchored.other();
+    }
+
+    /// World estimates of the anchored and the free disk.
+    pub fn world(&self) -> (Estimate, Estimate) {
+        let paa = Matrix6::from_fn(|i, j| self.p[(i, j)]);
+        let mut b = nalgebra::SMatrix::<f64, 6, 12>::zeros();
+        b.fixed_view_mut::<6, 6>(0, 0)
+            .copy_from(&lie::compose_jac_left(&self.x));
+        b.fixed_view_mut::<6, 6>(0, 6)
+            .copy_from(&Matrix6::identity());
+        let pax = nalgebra::SMatrix::<f64, 12, 12>::from_fn(|i, j| self.p[(i, j)]);
+        let pf = b * pax * b.transpose();
+        let pf = 0.5 * (pf + pf.transpose());
+        (
+            Estimate {
+                pose: self.anchor,
+                cov: Some(paa),
+            },
+            Estimate {
+                pose: self.anchor * self.x,
+                cov: Some(pf),
+            },
+        )
+    }
+}
+
+/// The 12 × 12 Jacobian of the rebase on `[δA; δX]`:
+/// `[[J_l(X), I], [0, J_inv(X)]]`.
+pub fn rebase_jacobian(x: &Isometry3<f64>) -> nalgebra::SMatrix<f64, 12, 12> {
+    let mut g = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    g.fixed_view_mut::<6, 6>(0, 0)
+        .copy_from(&lie::compose_jac_left(x));
+    g.fixed_view_mut::<6, 6>(0, 6)
+        .copy_from(&Matrix6::identity());
+    g.fixed_view_mut::<6, 6>(6, 6)
+        .copy_from(&lie::inverse_jac(x));
+    g
+}
+
+/// Run the ESKF over a run (IMU optional).
+pub fn run(
+    sections: &[SectionModel],
+    inputs: &Inputs,
+    imu: Option<(&ImuSpec, &ImuData)>,
+    asm: Assumptions,
+    cfg: &EskfConfig,
+) -> Track {
+    let mut track = Track::new("eskf", inputs.steps.len());
+    let Some(first) = inputs.steps.first() else {
+        return track;
+    };
+    let mut f = Eskf::new(
+        sections,
+        cfg,
+        asm,
+        imu.map(|i| i.0),
+        first.anchored,
+        &first.commanded,
+        inputs.initial,
+    );
+    for (k, step) in inputs.steps.iter().enumerate() {
+        let reading = |d: usize| imu.and_then(|(_, data)| data.disk(d).get(k).copied());
+        if k > 0 {
+            if step.anchored != f.anchored {
+                f.rebase();
+            }
+            let gyro = reading(f.free_disk()).and_then(|r| r.gyro());
+            if f.layout.gyro.is_some() && gyro.is_none() {
+                track.skipped += 1;
+            }
+            f.predict(&step.commanded, gyro);
+        }
+        f.update_model(&step.commanded);
+        if let Some((spec, _)) = imu {
+            if f.layout.ahrs.is_some() {
+                for d in 0..2 {
+                    match reading(d).and_then(|r| r.orientation()) {
+                        Some(q) => {
+                            let q = super::baseline::disk_orientation(&q, spec.mount(d));
+                            f.update_ahrs(d, &q);
+                        }
+                        None => track.skipped += 1,
+                    }
+                }
+            }
+            if f.layout.gyro.is_some() {
+                let a = 1 - f.free_disk();
+                match reading(a).and_then(|r| r.gyro()) {
+                    Some(w) => {
+                        f.update_zupt(&w);
+                    }
+                    None => track.skipped += 1,
+                }
+            }
+        }
+        let (ea, ef) = f.world();
+        track.push(f.anchored, ea, ef);
+    }
+    track
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RobotModel;
+    use crate::sensors::imu::{ImuKind, ImuModel};
+    use std::path::Path;
+
+    fn filter<'a>(m: &'a RobotModel, spec: &ImuSpec, anchored: End) -> Eskf<'a> {
+        let cfg = EskfConfig {
+            walk_states: true,
+            calibration: Some([0.03, 0.02, 0.001]),
+            calibration_common: [0.0; 3],
+            calibration_consider: true,
+            use_gyro: true,
+            use_orientation: true,
+        };
+        let asm = Assumptions {
+            noise: 5e-6,
+            walk: 2e-5,
+            dt: 0.05,
+        };
+        let u = vec![
+            [0.050, 0.055, 0.052],
+            [0.045, 0.041, 0.047],
+            [0.060, 0.058, 0.052],
+        ];
+        let mut f = Eskf::new(
+            &m.sections,
+            &cfg,
+            asm,
+            Some(spec),
+            anchored,
+            &u,
+            Isometry3::identity(),
+        );
+        // a generic nominal state
+        f.anchor = Isometry3::new(Vector3::new(0.01, -0.02, 0.3), Vector3::new(0.1, -0.2, 0.3));
+        f.walk = vec![[1e-4, -2e-4, 5e-5], [3e-5, 0.0, -1e-4], [-6e-5, 2e-4, 1e-4]];
+        f.calib = vec![[0.02, -0.01, 5e-4], [-0.01, 0.02, 0.0], [0.03, 0.0, -5e-4]];
+        f.gyro_bias = [
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(-1e-3, 0.0, 2e-3),
+        ];
+        f.ahrs_bias = [
+            Vector3::new(2e-3, 1e-3, -3e-3),
+            Vector3::new(0.0, -1e-3, 4e-3),
+        ];
+        let g = f.model(&u, true);
+        f.x = lie::retract(&g, &Vector6::new(0.01, -0.02, 0.005, 1e-3, -2e-3, 5e-4));
+        f
+    }
+
+    fn setup() -> (RobotModel, ImuSpec) {
+        let m = RobotModel::load(Path::new("models/kresling-3.toml")).unwrap();
+        let imu = ImuModel::load(Path::new("models/imu/bmi088.toml")).unwrap();
+        let mut spec = ImuSpec::new(imu, ImuKind::Both);
+        spec.top = Isometry3::new(Vector3::new(0.0, 0.0, 0.002), Vector3::new(0.0, 0.0, 0.7));
+        (m, spec)
+    }
+
+    fn unit(n: usize, i: usize, h: f64) -> DVector<f64> {
+        let mut v = DVector::zeros(n);
+        v[i] = h;
+        v
+    }
+
+    #[test]
+    fn transition_matches_central_differences() {
+        let (m, spec) = setup();
+        for (end, gyro) in [
+            (End::Bottom, None),
+            (End::Top, None),
+            (End::Bottom, Some(Vector3::new(0.2, -0.1, 0.05))),
+        ] {
+            let f0 = filter(&m, &spec, end);
+            let u = vec![
+                [0.051, 0.054, 0.053],
+                [0.046, 0.040, 0.047],
+                [0.059, 0.059, 0.051],
+            ];
+            let mut a = f0.clone();
+            let (phi, _) = a.transition(&u, gyro);
+            let n = f0.layout.n;
+            let h = 1e-6;
+            for i in 0..n {
+                let mut p = f0.clone();
+                p.inject(&unit(n, i, h));
+                p.transition(&u, gyro);
+                let mut q = f0.clone();
+                q.inject(&unit(n, i, -h));
+                q.transition(&u, gyro);
+                let d = (lie::local(&a.x, &p.x) - lie::local(&a.x, &q.x)) / (2.0 * h);
+                for r in 0..6 {
+                    assert!(
+                        (d[r] - phi[(r, i)]).abs() < 1e-5 * (1.0 + phi[(r, i)].abs()),
+                        "{end:?} gyro {} column {i} row {r}: {} vs {}",
+                        gyro.is_some(),
+                        d[r],
+                        phi[(r, i)]
+                    );
+                }
+            }
+        }
+    }
+
+    fn dense(m: &Measurement, n: usize) -> DMatrix<f64> {
+        let mut h = DMatrix::zeros(m.nu.len(), n);
+        for (c, b) in &m.h {
+            let mut v = h.view_mut((0, *c), (b.nrows(), b.ncols()));
+            v += b;
+        }
+        h
+    }
+
+    #[test]
+    fn measurements_match_central_differences() {
+        let (m, spec) = setup();
+        let u = vec![
+            [0.050, 0.055, 0.052],
+            [0.045, 0.041, 0.047],
+            [0.060, 0.058, 0.052],
+        ];
+        for end in [End::Bottom, End::Top] {
+            let f0 = filter(&m, &spec, end);
+            let n = f0.layout.n;
+            let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.35));
+            type Meas<'b> = Box<dyn Fn(&mut Eskf<'b>) -> Measurement + 'b>;
+            let cases: Vec<(&str, Meas)> = vec![
+                ("model", {
+                    let u = u.clone();
+                    Box::new(move |f: &mut Eskf| f.model_measurement(&u))
+                }),
+                (
+                    "ahrs bottom",
+                    Box::new(move |f: &mut Eskf| f.ahrs_measurement(0, &q).unwrap()),
+                ),
+                (
+                    "ahrs top",
+                    Box::new(move |f: &mut Eskf| f.ahrs_measurement(1, &q).unwrap()),
+                ),
+            ];
+            for (name, meas) in &cases {
+                let mut a = f0.clone();
+                let m0 = meas(&mut a);
+                let hm = dense(&m0, n);
+                let h = 1e-6;
+                for i in 0..n {
+                    let mut p = f0.clone();
+                    p.inject(&unit(n, i, h));
+                    let mut q = f0.clone();
+                    q.inject(&unit(n, i, -h));
+                    // ν(x ⊕ δ) ≈ ν(x) − H δ
+                    let d = -(meas(&mut p).nu - meas(&mut q).nu) / (2.0 * h);
+                    for r in 0..d.len() {
+                        assert!(
+                            (d[r] - hm[(r, i)]).abs() < 1e-5 * (1.0 + hm[(r, i)].abs()),
+                            "{name} {end:?} column {i} row {r}: {} vs {}",
+                            d[r],
+                            hm[(r, i)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rebase_then_inverse_rebase_is_the_identity() {
+        let (m, spec) = setup();
+        let mut f = filter(&m, &spec, End::Bottom);
+        // a full, generic covariance
+        let n = f.layout.n;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 * 1e-4 + if i == j { 1e-3 } else { 0.0 }
+        });
+        f.p = &a * a.transpose();
+        let (x0, a0, p0) = (f.x, f.anchor, f.p.clone());
+        f.rebase();
+        assert!(
+            (f.p.clone() - &p0).amax() > 1e-9,
+            "the rebase changes the covariance"
+        );
+        f.rebase();
+        assert!(lie::local(&x0, &f.x).amax() < 1e-12);
+        assert!(lie::local(&a0, &f.anchor).amax() < 1e-12);
+        assert!(
+            (f.p.clone() - p0).amax() < 1e-15,
+            "{}",
+            (f.p.clone() - &f.p).amax()
+        );
+        assert_eq!(f.anchored, End::Bottom);
+    }
+
+    #[test]
+    fn rebase_jacobian_matches_central_differences() {
+        let a = Isometry3::new(Vector3::new(0.01, -0.02, 0.3), Vector3::new(0.1, -0.2, 0.3));
+        let x = Isometry3::new(Vector3::new(0.02, 0.01, 0.15), Vector3::new(-0.3, 0.2, 0.1));
+        let g = rebase_jacobian(&x);
+        let h = 1e-6;
+        for i in 0..12 {
+            let mut e = Vector6::zeros();
+            e[i % 6] = h;
+            let f = |s: f64| {
+                let (aa, xx) = if i < 6 {
+                    (lie::retract(&a, &(e * s)), x)
+                } else {
+                    (a, lie::retract(&x, &(e * s)))
+                };
+                (aa * xx, xx.inverse())
+            };
+            let (ap, xp) = f(1.0);
+            let (am, xm) = f(-1.0);
+            let da = (lie::local(&(a * x), &ap) - lie::local(&(a * x), &am)) / (2.0 * h);
+            let dx = (lie::local(&x.inverse(), &xp) - lie::local(&x.inverse(), &xm)) / (2.0 * h);
+            for r in 0..6 {
+                assert!((da[r] - g[(r, i)]).abs() < 1e-7);
+                assert!((dx[r] - g[(6 + r, i)]).abs() < 1e-7);
+            }
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! Pose estimation from the commanded tendon lengths and the IMUs.
+//!
+//! Every estimator sees only what the robot knows: the nominal model, the
+//! commanded lengths, which disk is anchored (the gait's mode), the known
+//! initial pose and the IMU readings ([`track::Inputs`]). It tracks the
+//! pose of the free disk relative to the anchored one, rebases at every
+//! mode switch, and reports both disks' world poses ([`track::Track`]),
+//! which [`metrics`] scores against the truth.
+
+pub mod baseline;
+pub mod config;
+pub mod ekf;
+pub mod eskf;
+pub mod metrics;
+pub mod model;
+pub mod pipeline;
+pub mod track;

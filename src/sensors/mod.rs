@@ -1,0 +1,3 @@
+//! Synthetic sensors on the robot: IMUs on the end disks.
+
+pub mod imu;
