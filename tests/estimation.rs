@@ -1,44 +1,30 @@
 //! Estimation: synthetic IMUs, the EKF, the ESKF, baselines and metrics,
 //! scored against the truth of the co-simulation.
 
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::process::Command;
 
 use kresling::contact::ModelKind;
 use kresling::estimation::config::EstimatorsSpec;
 use kresling::estimation::pipeline::{self, Evaluation, Setup};
 use kresling::run;
 use kresling::scene::Scene;
-use kresling::sensors::imu::{ImuModel, ImuSpec};
+use kresling::sensors::imu::{self, ImuKind, ImuModel, ImuSpec, Reading};
+use nalgebra::{Isometry3, Vector3};
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn simulate(s: &Scene) -> kresling::sim::Run {
+    run::simulate(s, ModelKind::Analytic, |_, _| {}).unwrap().0
 }
 
 fn evaluate(s: &Scene) -> (kresling::sim::Run, Evaluation) {
     let (r, _) = run::simulate(s, ModelKind::Analytic, |_, _| {}).unwrap();
     let e = pipeline::evaluate_scene(s, &r).expect("the scene estimates");
     (r, e)
-}
-
-#[test]
-fn noise_free_imu_and_no_mismatch_give_zero_error() {
-    let mut s = scene("estimate-climb");
-    s.truth = None;
-    let spec = s.imu.as_mut().unwrap();
-    spec.model = ImuModel::ideal();
-    let (_, e) = evaluate(&s);
-    for (name, m) in &e.metrics {
-        println!(
-            "{name}: {} m {} deg nees {:?}",
-            m.max_position, m.max_orientation_deg, m.nees_mean
-        );
-        assert!(m.max_position < 1e-9, "{name}: {}", m.max_position);
-        assert!(
-            m.max_orientation_deg < 1e-7,
-            "{name}: {}",
-            m.max_orientation_deg
-        );
-    }
 }
 
 /// Per-component normalized errors (diagnostic; `cargo test -- --ignored diagnose --nocapture`).
@@ -53,9 +39,11 @@ fn diagnose() {
         .ok()
         .and_then(|x| x.parse().ok())
         .unwrap_or(1);
+    let mut sums: std::collections::BTreeMap<String, [f64; 5]> = Default::default();
     for seed in 0..seeds {
         let mut s = s.clone();
         s.seed += seed;
+        tweak(&mut s);
         if std::env::var("PRED").is_ok_and(|p| p == "increment") {
             s.estimators.as_mut().unwrap().ekf.prediction =
                 kresling::estimation::config::Prediction::Increment;
@@ -63,6 +51,15 @@ fn diagnose() {
         let (r, e) = evaluate(&s);
         for t in &e.tracks {
             let m = &e.metrics[&t.name];
+            let acc = sums.entry(t.name.clone()).or_insert([0.0; 5]);
+            acc[0] += m.rmse_position;
+            acc[1] += m.rmse_orientation_deg;
+            acc[2] += m.nees_mean.unwrap_or(0.0);
+            acc[3] += m.nees_in_bounds.unwrap_or(0.0);
+            acc[4] += 1.0;
+            if seeds > 1 && !std::env::var("VERBOSE").is_ok() {
+                continue;
+            }
             println!(
                 "seed {} {:<10} pos {:.3} mm rot {:.3} deg nees {:?} in {:?}",
                 s.seed,
@@ -109,6 +106,16 @@ fn diagnose() {
             }
         }
     }
+    for (k, a) in &sums {
+        let n = a[4];
+        println!(
+            "MEAN {k:<10} pos {:.3} mm rot {:.3} deg nees {:.2} in {:.3}",
+            a[0] / n * 1e3,
+            a[1] / n,
+            a[2] / n,
+            a[3] / n
+        );
+    }
     let _ = (
         Setup::<'static>::clone,
         EstimatorsSpec::default,
@@ -116,17 +123,19 @@ fn diagnose() {
     );
 }
 
-/// ESKF internals: relative-pose and anchor z-scores (diagnostic).
-#[test]
-#[ignore]
-fn diagnose_eskf() {
-    use kresling::estimation::eskf::{Assumptions, Eskf};
-    use kresling::estimation::track::Inputs;
-    use kresling::gait::End;
-    let mut s = scene(&std::env::var("SCENE").unwrap_or("estimate-climb".into()));
+/// Scene changes for the diagnostics, from environment variables.
+fn tweak(s: &mut Scene) {
     let on = |k: &str| std::env::var(k).is_ok();
-    if let Ok(x) = std::env::var("SEED") {
-        s.seed = x.parse().unwrap();
+    if let Ok(k) = std::env::var("KIND") {
+        s.imu.as_mut().unwrap().kind = match k.as_str() {
+            "raw" => kresling::sensors::imu::ImuKind::Raw,
+            "both" => kresling::sensors::imu::ImuKind::Both,
+            _ => kresling::sensors::imu::ImuKind::Orientation,
+        };
+    }
+    if let Ok(m) = std::env::var("IMU") {
+        s.imu.as_mut().unwrap().model =
+            ImuModel::load(Path::new(&format!("models/imu/{m}.toml"))).unwrap();
     }
     if on("NOMISMATCH") {
         let t = s.truth.as_mut().unwrap();
@@ -136,162 +145,440 @@ fn diagnose_eskf() {
         s.truth.as_mut().unwrap().actuator_walk = 0.0;
         s.estimators.as_mut().unwrap().actuator_walk = 0.0;
     }
-    if on("NOYAW") {
-        s.imu.as_mut().unwrap().model.ahrs.noise[2] = 1.0;
+    if let Ok(x) = std::env::var("ASSUMED_NOISE") {
+        s.estimators.as_mut().unwrap().actuator_noise = x.parse().unwrap();
     }
-    if on("NOIMU") {
-        s.estimators.as_mut().unwrap().eskf.use_orientation = false;
+    if let Ok(x) = std::env::var("MODEL_SIGMA") {
+        let v: f64 = x.parse().unwrap();
+        s.estimators.as_mut().unwrap().eskf.model_sigma = [v, v * 0.1];
     }
-    if on("IDEALAHRS") {
-        let a = &mut s.imu.as_mut().unwrap().model.ahrs;
-        a.bias = [1e-9; 3];
-        a.drift = [1e-9; 3];
+    if on("NOCALIB") {
+        s.estimators.as_mut().unwrap().eskf.calibration = None;
     }
-    let (r, _) = run::simulate(&s, ModelKind::Analytic, |_, _| {}).unwrap();
-    let spec = s.imu.as_ref().unwrap();
-    let data = kresling::sensors::imu::simulate(&r.samples, spec, s.gait.sample_period, s.seed);
-    let est = s.estimators.clone().unwrap();
-    let inputs = Inputs::from_run(&r, s.initial, s.gait.sample_period);
-    let asm = Assumptions {
-        noise: est.actuator_noise,
-        walk: est.actuator_walk,
-        dt: s.gait.sample_period,
-    };
-    let first = &inputs.steps[0];
-    let mut f = Eskf::new(
-        &s.model.sections,
-        &est.eskf,
-        asm,
-        Some(spec),
-        first.anchored,
-        &first.commanded,
-        s.initial,
-    );
-    let n = inputs.steps.len();
-    let mut acc = vec![[0.0f64; 12]; 8];
-    let mut cnt = vec![0.0; 8];
-    for (k, step) in inputs.steps.iter().enumerate() {
-        if k > 0 {
-            if step.anchored != f.anchored {
-                f.rebase();
-            }
-            f.predict(&step.commanded, None);
-        }
-        f.update_model(&step.commanded);
-        for d in 0..2 {
-            if let Some(q) = data.disk(d)[k].orientation() {
-                f.update_ahrs(d, &q);
-            }
-        }
-        let smp = &r.samples[k];
-        let (ta, tf) = match f.anchored {
-            End::Bottom => (smp.bottom, smp.top),
-            End::Top => (smp.top, smp.bottom),
-        };
-        let ea = kresling::lie::local(&f.anchor, &ta);
-        let ex = kresling::lie::local(&f.x, &(ta.inverse() * tf));
-        let c = (k * 8 / n).min(7);
-        for i in 0..6 {
-            acc[c][i] += ea[i] * ea[i] / f.p[(i, i)];
-            acc[c][6 + i] += ex[i] * ex[i] / f.p[(6 + i, 6 + i)];
-        }
-        cnt[c] += 1.0;
+    if let Ok(x) = std::env::var("R_SCALE") {
+        s.estimators.as_mut().unwrap().ekf.r_scale = x.parse().unwrap();
     }
-    for c in 0..8 {
-        let z: Vec<String> = acc[c]
-            .iter()
-            .map(|x| format!("{:5.2}", (x / cnt[c]).sqrt()))
-            .collect();
-        println!(
-            "chunk {c}: anchor z [φ ρ] {} | X z [φ ρ] {}",
-            z[..6].join(" "),
-            z[6..].join(" ")
-        );
+    if let Ok(x) = std::env::var("Q_SCALE") {
+        s.estimators.as_mut().unwrap().ekf.q_scale = x.parse().unwrap();
     }
-    println!(
-        "calib {:?}\nwalk {:?}\nahrs bias {:?}",
-        f.calib, f.walk, f.ahrs_bias
-    );
-    let last = r.samples.last().unwrap();
-    let e: Vec<String> = last
-        .tendons
-        .iter()
-        .zip(&last.commanded)
-        .flat_map(|(a, b)| (0..3).map(move |i| format!("{:.1e}", a[i] - b[i])))
-        .collect();
-    println!("true e  {}", e.join(" "));
-    if let Some(w) = f.layout.walk {
-        let sd: Vec<String> = (0..9)
-            .map(|i| format!("{:.1e}", f.p[(w + i, w + i)].sqrt()))
-            .collect();
-        println!("σ_w     {}", sd.join(" "));
+    if let Ok(x) = std::env::var("COMMON") {
+        let v: f64 = x.parse().unwrap();
+        s.estimators.as_mut().unwrap().eskf.calibration_common = [0.03 * v, 0.02 * v, 0.001 * v];
     }
-    let mut tot = [0.0; 12];
-    for c in 0..8 {
-        for i in 0..12 {
-            tot[i] += acc[c][i];
-        }
-    }
-    let z: Vec<String> = tot
-        .iter()
-        .map(|x| format!("{:5.2}", (x / n as f64).sqrt()))
-        .collect();
-    println!("all: anchor {} | X {}", z[..6].join(" "), z[6..].join(" "));
 }
 
-/// Linearization of the truth's relative pose in the tendon error (diagnostic).
+fn kresling(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kresling"))
+        .args(args)
+        .output()
+        .expect("run kresling");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 #[test]
-#[ignore]
-fn diagnose_linearization() {
-    use kresling::estimation::model::{TangentJac, relative, relative_jacobians};
-    use kresling::gait::End;
-    let mut s = scene("estimate-climb");
-    s.truth.as_mut().unwrap().model = s.model.clone();
-    if let Ok(x) = std::env::var("SEED") {
-        s.seed = x.parse().unwrap();
-    }
-    let (r, _) = run::simulate(&s, ModelKind::Analytic, |_, _| {}).unwrap();
-    let mut jt = TangentJac::zeros(9);
-    for (k, smp) in r.samples.iter().enumerate() {
-        if k % 60 != 0 {
-            continue;
+fn acceptance_over_20_seeds_on_estimate_climb() {
+    let base = scene("estimate-climb");
+    let mut sums: BTreeMap<String, [f64; 3]> = BTreeMap::new();
+    for seed in 0..20 {
+        let mut s = base.clone();
+        s.seed += seed;
+        let (_, e) = evaluate(&s);
+        for (name, m) in &e.metrics {
+            let a = sums.entry(name.clone()).or_default();
+            a[0] += m.rmse_position / 20.0;
+            a[1] += m.rmse_orientation_deg / 20.0;
+            a[2] += m.nees_in_bounds.unwrap_or(f64::NAN) / 20.0;
         }
-        let g = relative_jacobians(
-            &s.model.sections,
-            smp.anchored,
-            &smp.commanded,
-            &[],
-            &mut jt,
-            None,
+    }
+    for (k, a) in &sums {
+        println!(
+            "{k:<11} rmse pos {:.3} mm  rot {:.3} deg  NEES in 95 % {:.3}",
+            a[0] * 1e3,
+            a[1],
+            a[2]
         );
-        let e: Vec<f64> = smp
-            .tendons
+    }
+    let (ekf, eskf, imu, model) = (
+        &sums["ekf"],
+        &sums["eskf"],
+        &sums["imu_only"],
+        &sums["model_only"],
+    );
+    assert!(
+        ekf[1] < imu[1],
+        "EKF orientation {} vs imu_only {}",
+        ekf[1],
+        imu[1]
+    );
+    assert!(
+        ekf[1] < model[1],
+        "EKF orientation {} vs model_only {}",
+        ekf[1],
+        model[1]
+    );
+    assert!(
+        ekf[0] < model[0],
+        "EKF position {} vs model_only {}",
+        ekf[0],
+        model[0]
+    );
+    assert!(eskf[2] >= 0.9, "ESKF NEES in bounds {}", eskf[2]);
+}
+
+#[test]
+fn noise_free_imu_and_no_mismatch_give_zero_error() {
+    let mut s = scene("estimate-climb");
+    s.truth = None;
+    let spec = s.imu.as_mut().unwrap();
+    spec.model = ImuModel::ideal();
+    spec.kind = ImuKind::Both;
+    // a mounted, rotated top IMU changes nothing
+    spec.top = Isometry3::new(Vector3::new(0.004, 0.0, 0.002), Vector3::new(0.0, 0.0, 1.2));
+    let (_, e) = evaluate(&s);
+    assert_eq!(e.metrics.len(), 4);
+    for (name, m) in &e.metrics {
+        assert!(m.max_position < 1e-9, "{name}: {} m", m.max_position);
+        assert!(
+            m.max_orientation_deg < 1e-6,
+            "{name}: {}°",
+            m.max_orientation_deg
+        );
+    }
+}
+
+#[test]
+fn lost_and_nan_imu_samples_are_skipped_and_counted() {
+    let s = scene("estimate-climb");
+    let r = simulate(&s);
+    let default = EstimatorsSpec::default();
+    let setup = pipeline::scene_setup(&s, &default).unwrap();
+    let spec = s.imu.as_ref().unwrap();
+    let clean = imu::simulate(&r.samples, spec, s.gait.sample_period, s.seed);
+    let mut data = clean.clone();
+    let n = r.samples.len();
+    for k in 10..15 {
+        data.top[k].orientation[0] = f64::NAN;
+    }
+    data.bottom[100] = Reading::LOST;
+    data.bottom.truncate(n - 5); // the last five never arrived
+    let e = pipeline::evaluate(&setup, &r, Some(data));
+    let c = pipeline::evaluate(&setup, &r, Some(clean));
+    for t in &e.tracks {
+        for (k, est) in t.top.iter().chain(&t.bottom).enumerate() {
+            let v = est.pose.to_homogeneous();
+            assert!(v.iter().all(|x| x.is_finite()), "{} sample {k}", t.name);
+            if let Some(p) = est.cov {
+                assert!(p.iter().all(|x| x.is_finite()), "{} covariance {k}", t.name);
+            }
+        }
+        let want = if t.name == "model_only" { 0 } else { 11 };
+        assert_eq!(t.skipped, want, "{}", t.name);
+        assert_eq!(e.metrics[&t.name].imu_skipped, want);
+    }
+    // identical before the first lost sample, predict-only (different) during it
+    let (te, tc) = (&e.tracks[2], &c.tracks[2]);
+    assert_eq!(te.name, "ekf");
+    assert_eq!(te.top[9], tc.top[9]);
+    assert_ne!(te.top[12].pose, tc.top[12].pose);
+    // the EKF's predict-only steps carry the covariance forward (it grows)
+    let var = |t: &kresling::estimation::track::Track, k: usize| t.top[k].cov.unwrap().trace();
+    assert!(var(te, 14) > var(tc, 14));
+}
+
+#[test]
+fn ideal_raw_imus_read_gravity_and_the_body_rate() {
+    let mut s = scene("estimate-climb");
+    let spec = s.imu.as_mut().unwrap();
+    spec.model = ImuModel::ideal();
+    spec.kind = ImuKind::Raw;
+    spec.top = Isometry3::new(Vector3::new(0.0, 0.003, 0.001), Vector3::new(0.3, 0.0, 0.5));
+    let spec = spec.clone();
+    let r = simulate(&s);
+    let dt = s.gait.sample_period;
+    let d = imu::simulate(&r.samples, &spec, dt, s.seed);
+    assert!(d.bottom[0].orientation[0].is_nan(), "raw only");
+    let g = Vector3::new(0.0, 0.0, 9.80665);
+    let mut checked = 0;
+    for k in 1..r.samples.len() - 1 {
+        // the bottom disk is still while it is anchored (and its neighbours too)
+        if r.samples[k - 1..=k + 1]
             .iter()
-            .zip(&smp.commanded)
-            .flat_map(|(a, b)| (0..3).map(move |i| a[i] - b[i]))
-            .collect();
-        let lin = &jt * nalgebra::DVector::from_vec(e.clone());
-        let (ta, tf) = match smp.anchored {
-            End::Bottom => (smp.bottom, smp.top),
-            End::Top => (smp.top, smp.bottom),
-        };
-        let xt = ta.inverse() * tf;
-        let act = kresling::lie::local(&g, &xt);
-        let exact =
-            kresling::lie::local(&g, &relative(&s.model.sections, smp.anchored, &smp.tendons));
-        println!(
-            "    tilt lin {:9.2e} {:9.2e} act {:9.2e} {:9.2e}",
-            lin[0], lin[1], act[0], act[1]
+            .all(|x| x.anchored == kresling::gait::End::Bottom)
+            && r.samples[k - 1].bottom == r.samples[k + 1].bottom
+        {
+            let gy = Vector3::from(d.bottom[k].gyro);
+            let ac = Vector3::from(d.bottom[k].accel);
+            assert!(gy.norm() < 1e-12);
+            assert!((ac - r.samples[k].bottom.rotation.inverse() * g).norm() < 1e-9);
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+    // the top gyro integrates to the top IMU's rotation over the whole run
+    let mut q = (r.samples[0].top * spec.top).rotation;
+    for k in 1..r.samples.len() {
+        q *= kresling::lie::exp_so3(&(Vector3::from(d.top[k].gyro) * dt));
+    }
+    let last = (r.samples.last().unwrap().top * spec.top).rotation;
+    assert!(kresling::lie::angle_between(&q, &last) < 1e-9);
+}
+
+#[test]
+fn the_ahrs_heading_drifts_more_than_its_tilt() {
+    let s = scene("estimate-climb");
+    let r = simulate(&s);
+    let spec = s.imu.as_ref().unwrap();
+    let last = r.samples.len() - 1;
+    let (mut tilt, mut yaw, mut mean) = (0.0, 0.0, Vector3::zeros());
+    let n = 40;
+    for seed in 0..n / 2 {
+        let d = imu::simulate(&r.samples, spec, s.gait.sample_period, 100 + seed);
+        for (q, truth) in [
+            (&d.bottom[last], r.samples[last].bottom),
+            (&d.top[last], r.samples[last].top),
+        ] {
+            let e = kresling::lie::log_so3(&(q.orientation().unwrap() * truth.rotation.inverse()));
+            tilt += (e.x * e.x + e.y * e.y) / 2.0;
+            yaw += e.z * e.z;
+            mean += e;
+        }
+    }
+    let (tilt, yaw) = ((tilt / n as f64).sqrt(), (yaw / n as f64).sqrt());
+    // bmi088: tilt σ ≈ √(2² + 1.1² + 0.026² t) mrad ≈ 2.3, heading ≈ √(1 + 1.1² + t) mrad ≈ 6.9 at t = 45 s
+    println!("tilt {tilt:.2e} rad, heading {yaw:.2e} rad");
+    assert!(yaw > 2.0 * tilt);
+    assert!((1.5e-3..3.5e-3).contains(&tilt), "{tilt}");
+    assert!((4e-3..1e-2).contains(&yaw), "{yaw}");
+    assert!((mean / n as f64).amax() < 3.0 * yaw / (n as f64).sqrt());
+}
+
+#[test]
+fn estimation_outputs_are_byte_identical_and_have_the_documented_columns() {
+    let d1 = tempfile::tempdir().unwrap();
+    let d2 = tempfile::tempdir().unwrap();
+    for d in [&d1, &d2] {
+        let (code, out, err) = kresling(&[
+            "run",
+            "scenes/estimate-climb.toml",
+            "--contact",
+            "analytic",
+            "--quiet",
+            "--out",
+            d.path().to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("eskf"), "{out}");
+    }
+    for f in ["imu.csv", "truth.csv", "estimates.csv", "trajectory.csv"] {
+        let a = std::fs::read(d1.path().join(f)).unwrap();
+        let b = std::fs::read(d2.path().join(f)).unwrap();
+        assert!(a == b && !a.is_empty(), "{f} differs");
+    }
+    let strip = |p: &Path| {
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("wall_time_s");
+        v
+    };
+    let sum = strip(&d1.path().join("summary.json"));
+    assert_eq!(sum, strip(&d2.path().join("summary.json")));
+    for name in ["model_only", "imu_only", "ekf", "eskf"] {
+        let m = &sum["estimators"][name];
+        for key in [
+            "rmse_position",
+            "rmse_orientation_deg",
+            "nees_mean",
+            "nees_in_bounds",
+        ] {
+            assert!(m.get(key).is_some(), "{name}.{key}");
+        }
+    }
+    assert!(sum["estimators"]["ekf"]["nees_mean"].is_f64());
+    assert!(sum["estimators"]["model_only"]["nees_mean"].is_null());
+    let est = std::fs::read_to_string(d1.path().join("estimates.csv")).unwrap();
+    let mut lines = est.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "sample,time,estimator,x,y,z,qw,qx,qy,qz,err_pos,err_rot_deg,sx3,sy3,sz3,srx3,sry3,srz3,nees"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == 19));
+    let samples = std::fs::read_to_string(d1.path().join("truth.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(rows.len(), 4 * samples);
+    let model_row = rows.iter().find(|r| r[2] == "model_only").unwrap();
+    assert!(model_row[12..].iter().all(|c| c.is_empty()));
+    let eskf_row = rows.iter().rev().find(|r| r[2] == "eskf").unwrap();
+    assert!(eskf_row[12..].iter().all(|c| c.parse::<f64>().is_ok()));
+    let imu = std::fs::read_to_string(d1.path().join("imu.csv")).unwrap();
+    assert!(imu.starts_with("sample,time,imu,qw,qx,qy,qz,gx,gy,gz,ax,ay,az\n"));
+    assert_eq!(imu.lines().count() - 1, 2 * samples);
+    let truth = std::fs::read_to_string(d1.path().join("truth.csv")).unwrap();
+    assert!(truth.starts_with("sample,time,anchored,bottom_x,"));
+}
+
+#[test]
+fn several_seeds_report_mean_and_std() {
+    let d = tempfile::tempdir().unwrap();
+    let (code, out, err) = kresling(&[
+        "run",
+        "scenes/estimate-climb.toml",
+        "--contact",
+        "analytic",
+        "--seeds",
+        "3",
+        "--quiet",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("over 3 seeds") && out.contains(" ± "), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["estimation"]["seeds"], serde_json::json!([1, 2, 3]));
+    assert_eq!(v["estimation"]["per_seed"].as_array().unwrap().len(), 3);
+    let ekf = &v["estimators"]["ekf"];
+    let per: Vec<f64> = v["estimation"]["per_seed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["estimators"]["ekf"]["rmse_position"].as_f64().unwrap())
+        .collect();
+    let mean = per.iter().sum::<f64>() / 3.0;
+    assert!((ekf["rmse_position"].as_f64().unwrap() - mean).abs() < 1e-15);
+    assert!(ekf["rmse_position_std"].as_f64().unwrap() > 0.0);
+    let (code, _, err) = kresling(&["run", "scenes/estimate-climb.toml", "--seeds", "0"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn without_an_imu_the_estimators_that_need_one_are_skipped() {
+    let mut s = scene("estimate-climb");
+    s.imu = None;
+    let (_, e) = evaluate(&s);
+    let names: Vec<&str> = e.tracks.iter().map(|t| t.name.as_str()).collect();
+    assert_eq!(names, ["model_only", "eskf"]);
+    let skipped: Vec<&str> = e.skipped.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(skipped, ["imu_only", "ekf"]);
+    // the ESKF on the model alone is model_only with a covariance
+    let m = &e.metrics;
+    assert!((m["eskf"].rmse_position - m["model_only"].rmse_position).abs() < 1e-6);
+    assert!(m["eskf"].nees_in_bounds.is_some());
+    // and a scene with neither section estimates nothing
+    assert!(
+        pipeline::evaluate_scene(
+            &scene("climb-straight"),
+            &simulate(&scene("climb-straight"))
+        )
+        .is_none()
+    );
+}
+
+fn bad(text: &str, imu_model: Option<&str>) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let model = std::fs::canonicalize("models/kresling-3.toml").unwrap();
+    let imu = match imu_model {
+        Some(t) => {
+            let p = dir.path().join("imu.toml");
+            std::fs::write(&p, t).unwrap();
+            p
+        }
+        None => std::fs::canonicalize("models/imu/bmi088.toml").unwrap(),
+    };
+    let f = dir.path().join("bad.toml");
+    std::fs::write(
+        &f,
+        text.replace("MODEL", model.to_str().unwrap())
+            .replace("IMU", imu.to_str().unwrap()),
+    )
+    .unwrap();
+    let (code, _, err) = kresling(&["check", f.to_str().unwrap()]);
+    (code, err)
+}
+
+const GAIT: &str = "robot = \"MODEL\"\n[gait]\nsamples_per_cycle = 10\nsample_period = 0.1\n[[gait.cycles]]\ntendons = [[0.045,0.045,0.045],[0.045,0.045,0.045],[0.045,0.045,0.045]]\n";
+
+#[test]
+fn bad_imu_and_estimator_sections_exit_2_with_every_problem() {
+    let (code, err) = bad(
+        &format!(
+            "{GAIT}[imu]\nmodel = \"IMU\"\nkind = \"magic\"\ndropout = 1.5\nfoo = 1\n[imu.top]\nrpy = [0.0, 1.0]\n[estimators]\nrun = [\"ekf\", \"kalman\"]\nactuator_noise = -1.0\n[estimators.eskf]\ncalibration = [0.03, -0.02, 0.001]\nbar = true\n"
+        ),
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    for want in [
+        "imu.kind = \"magic\"",
+        "imu.dropout = 1.5",
+        "imu.foo",
+        "imu.top.rpy",
+        "estimators.run[1] = \"kalman\"",
+        "estimators.actuator_noise = -1",
+        "estimators.eskf.calibration",
+        "estimators.eskf.bar",
+        "bad.toml",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in\n{err}");
+    }
+    // a bad IMU model file: every problem, naming the file
+    let (code, err) = bad(
+        &format!("{GAIT}[imu]\nmodel = \"IMU\"\n"),
+        Some(
+            "name = \"x\"\n[gyro]\nnoise_density = -1.0\nbias_instability = 0.0\n[accel]\nnoise_density = 1e-3\nbias_instability = 0.0\nbias_initial = 0.0\nspin = 2\n[ahrs]\nnoise = [1e-3, 1e-3]\nbias = [0.0, 0.0, 0.0]\ndrift = [0.0, 0.0, -1.0]\n",
+        ),
+    );
+    assert_eq!(code, 2, "{err}");
+    for want in [
+        "imu.toml",
+        "source",
+        "gyro.noise_density = -1",
+        "gyro.bias_initial",
+        "accel.spin",
+        "ahrs.noise",
+        "ahrs.drift",
+    ] {
+        assert!(err.contains(want), "missing {want:?} in\n{err}");
+    }
+    // estimation needs the exact profile
+    let (code, err) = bad(
+        &format!(
+            "{}[imu]\nmodel = \"IMU\"\n",
+            GAIT.replace("[gait]\n", "[gait]\nprofile = \"paper\"\n")
+        ),
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("gait.profile"), "{err}");
+}
+
+#[test]
+fn the_shipped_imu_models_load_and_name_their_source() {
+    for f in ["bmi088", "adis16470"] {
+        let m = ImuModel::load(Path::new(&format!("models/imu/{f}.toml"))).unwrap();
+        assert!(m.source.contains("data sheet"), "{f}");
+        assert!(
+            m.ahrs.drift[2] > 10.0 * m.ahrs.drift[0],
+            "{f}: heading drifts more"
         );
-        println!(
-            "k {k:4} {:?} yaw lin {:9.2e} act {:9.2e} fk {:9.2e} | ρx lin {:9.2e} act {:9.2e} | e max {:.1e}",
-            smp.anchored,
-            lin[2],
-            act[2],
-            exact[2],
-            lin[3],
-            act[3],
-            e.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+    }
+    let c = ImuModel::load(Path::new("models/imu/bmi088.toml")).unwrap();
+    let t = ImuModel::load(Path::new("models/imu/adis16470.toml")).unwrap();
+    // (BMI088's 2 °/h bias stability is an Allan minimum; its temperature drift dominates)
+    assert!(
+        t.gyro.noise_density < c.gyro.noise_density && t.gyro.bias_initial < c.gyro.bias_initial
+    );
+    assert!(t.ahrs.bias[0] < c.ahrs.bias[0] && t.ahrs.drift[2] < c.ahrs.drift[2]);
+    for sc in ["estimate-free", "estimate-climb", "estimate-climb-tactical"] {
+        let s = scene(sc);
+        assert!(
+            s.imu.is_some() && s.estimators.is_some() && s.truth.is_some(),
+            "{sc}"
         );
     }
 }

@@ -7,7 +7,7 @@
 //! actuator_noise = 5e-6   # assumed white noise of the tendon lengths, σ per sample (m)
 //! actuator_walk = 2e-5    # assumed random walk of the tendon lengths (m/√s)
 //! [estimators.ekf]
-//! prediction = "transport"  # transport | increment (see ekf::Ekf::predict)
+//! prediction = "increment"  # increment | transport (see ekf::Ekf::predict)
 //! q_scale = 1.0           # scales the process noise Q
 //! r_scale = 1.0           # scales the measurement noise R
 //! [estimators.eskf]
@@ -16,6 +16,7 @@
 //!                         # scale, arc-length scale and link offset (m); omit: none
 //! calibration_common = [0.0, 0.0, 0.0]  # prior σ of the part shared by all sections
 //! calibration_consider = true  # consider states: carried, never updated
+//! model_sigma = [1e-4, 1e-5]    # white model error of the relative pose (rad, m)
 //! use_gyro = true         # gyro propagation and bias states (raw IMU)
 //! use_orientation = true  # AHRS orientation updates and bias states
 //! ```
@@ -60,10 +61,10 @@ impl Kind {
 /// ([`super::ekf::Ekf::predict`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Prediction {
-    /// The deviation from the model persists as a tendon error (default).
-    Transport,
-    /// The model's increment is applied to the state.
+    /// The model's increment is applied to the state (default).
     Increment,
+    /// The deviation from the model persists as a tendon error.
+    Transport,
 }
 
 /// EKF tuning.
@@ -88,6 +89,11 @@ pub struct EskfConfig {
     pub calibration_common: [f64; 3],
     /// Carry the calibration as consider states (never updated).
     pub calibration_consider: bool,
+    /// White model error of the relative pose `[rotation (rad), position (m)]`:
+    /// what the linearized PCC model cannot represent (second-order terms,
+    /// a one-section robot's missing degrees of freedom).
+    pub model_sigma: [f64; 2],
+
     /// Use the gyroscope when the IMU gives raw output.
     pub use_gyro: bool,
     /// Use the AHRS orientation when the IMU gives it.
@@ -116,7 +122,7 @@ impl Default for EstimatorsSpec {
             actuator_noise: 1e-5,
             actuator_walk: 1e-5,
             ekf: EkfConfig {
-                prediction: Prediction::Transport,
+                prediction: Prediction::Increment,
                 q_scale: 1.0,
                 r_scale: 1.0,
             },
@@ -125,6 +131,7 @@ impl Default for EstimatorsSpec {
                 calibration: None,
                 calibration_common: [0.0; 3],
                 calibration_consider: true,
+                model_sigma: [1e-4, 1e-5],
                 use_gyro: true,
                 use_orientation: true,
             },
@@ -186,11 +193,11 @@ pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
         spec.actuator_walk = x;
     }
     if let Some(e) = t.opt_table("ekf") {
-        if let Some(p) = e.opt_choice("prediction", &["transport", "increment"]) {
-            spec.ekf.prediction = if p == "increment" {
-                Prediction::Increment
-            } else {
+        if let Some(p) = e.opt_choice("prediction", &["increment", "transport"]) {
+            spec.ekf.prediction = if p == "transport" {
                 Prediction::Transport
+            } else {
+                Prediction::Increment
             };
         }
         if let Some(x) = e.opt_f64_min("q_scale", true) {
@@ -206,6 +213,13 @@ pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
         spec.eskf.use_gyro = bool_field(&e, "use_gyro", true);
         spec.eskf.use_orientation = bool_field(&e, "use_orientation", true);
         spec.eskf.calibration_consider = bool_field(&e, "calibration_consider", true);
+        if let Some(m) = e.opt_f64_array::<2>("model_sigma") {
+            if m.iter().any(|x| *x < 0.0) {
+                e.problem("model_sigma", format!("{m:?}"), "every σ must be ≥ 0");
+            } else {
+                spec.eskf.model_sigma = m;
+            }
+        }
         if let Some(c) = e.opt_f64_array::<3>("calibration_common") {
             if c.iter().any(|x| *x < 0.0) {
                 e.problem(

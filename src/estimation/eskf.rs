@@ -10,16 +10,16 @@
 //! `A_true = A ⊕ δA`, `X_true = X ⊕ δX` ([`lie::retract`], rotation
 //! first). No Euler angles anywhere, so no singularity.
 //!
-//! * Propagation, each sample: `X ← X · Δ` with the model increment
-//!   `Δ = g(u_{k−1}+w; θ)⁻¹ g(u_k+w; θ)`, or with the rotation from the
-//!   free IMU's gyro `Δ = (Exp(M_R(ω̃ − β) dt), Δp_model)` (raw IMU);
-//!   `δX ← J_l(Δ) δX − [J_r(ω dt) M_R dt; 0] δβ` (`J_l` =
-//!   [`lie::compose_jac_left`]), `A` fixed (anchored), biases and walk are
-//!   random walks, `θ` constant.
-//! * Updates, each sample: the PCC model as a measurement,
-//!   `0 = local(g(u + w; θ), X) − J n` (n the actuator white noise);
-//!   each IMU's AHRS orientation `Log(R̃_d R̂_dᵀ) = b_d + R̂_d δφ_d + n`
-//!   (world frame, absolute: both disks); the anchored IMU's gyro reads
+//! * Propagation, each sample: `X` keeps no memory of the model's white
+//!   actuator noise. Without a gyro `X ← g(u_k + w; θ)` (so
+//!   `δX = J δw + J_θ δθ + J n`); with the free IMU's gyro the rotation
+//!   integrates it, `R ← R Exp(M_R(ω̃ − β) dt)`, and the position is the
+//!   model's ([`Eskf::transition`]). `A` is fixed (anchored), the biases
+//!   and the walk are random walks, `θ` is constant.
+//! * Updates, each sample: each IMU's AHRS orientation
+//!   `Log(R̃_d R̂_dᵀ) = b_d + R̂_d δφ_d + n` (world frame, absolute: both
+//!   disks); with a gyro, the PCC model as a measurement of the rotation,
+//!   `0 = Log(R(g(u + w; θ))ᵀ R_X) − J n`, and the anchored IMU's gyro reads
 //!   its bias (`ω̃ = β + n`, the disk is still).
 //! * Rebase at a switch: `A ← A·X`, `X ← X⁻¹`, and the error state maps
 //!   exactly by `δA' = J_l(X) δA + δX`, `δX' = J_inv(X) δX`
@@ -144,8 +144,9 @@ pub struct Eskf<'a> {
     pub p: DMatrix<f64>,
     asm: Assumptions,
     consider: bool,
+    last_gyro: bool,
+    model_var: [f64; 2],
     imu: Option<ImuSpec>,
-    prev_u: Vec<Tendons>,
     jt: TangentJac,
     jp: TangentJac,
     tmp: Vec<Tendons>,
@@ -190,8 +191,12 @@ impl<'a> Eskf<'a> {
             p: DMatrix::zeros(layout.n, layout.n),
             asm,
             consider: cfg.calibration_consider,
+            last_gyro: false,
+            model_var: [
+                cfg.model_sigma[0].powi(2) + FLOOR * 1e-2,
+                cfg.model_sigma[1].powi(2) + FLOOR * 1e-2,
+            ],
             imu: imu.cloned(),
-            prev_u: u0.to_vec(),
             jt: TangentJac::zeros(3 * ns),
             jp: TangentJac::zeros(3 * ns),
             tmp: Vec::with_capacity(ns),
@@ -204,6 +209,9 @@ impl<'a> Eskf<'a> {
         let jt = DMatrix::from_iterator(6, 3 * ns, e.jt.iter().copied());
         e.p.view_mut((6, 6), (6, 6))
             .copy_from(&(&jt * jt.transpose() * n2));
+        for i in 0..6 {
+            e.p[(6 + i, 6 + i)] += e.model_var[i / 3];
+        }
         if let (Some(c), Some(sig)) = (layout.calib, cfg.calibration) {
             // per-section σ² on the diagonal, the common part's σ² between sections
             let com = cfg.calibration_common;
@@ -273,13 +281,18 @@ impl<'a> Eskf<'a> {
 
     /// Move the nominal `X` to the lengths `u` and return the rows of `Φ`
     /// for `δX` (6 × n; every other row of `Φ` is the identity's) and the
-    /// tendon Jacobian at `u` (6 × 3N). `gyro`: used when given and the
-    /// gyro blocks exist.
+    /// tendon Jacobian of `X`'s model part (6 × 3N, rows `[φ; ρ]` of `δX`).
     ///
-    /// The increment depends on the walk and the calibration,
-    /// `δΔ = (J_k − J_l(Δ) J_{k−1}) [δw; δθ]` (right perturbations of
-    /// `Δ = g_{k−1}⁻¹ g_k`), so `Φ` carries those columns too: an increment
-    /// computed with estimated parameters is not exact information.
+    /// `X` keeps no memory of the model's white actuator noise (carrying
+    /// it from sample to sample, as `X ← X·g(u_{k−1})⁻¹g(u_k)` would, makes
+    /// the filter read the noise's increments `n_k − n_{k−1}` as
+    /// independent and grows spurious confidence in the walk):
+    ///
+    /// * without a gyro, `X ← g(u_k + w; θ)`, `δX = J δw + J_θ δθ + J n`;
+    /// * with the free IMU's gyro `ω̃`, the rotation integrates it,
+    ///   `R ← R Exp(M_R(ω̃ − β) dt)` (`δφ ← Exp(−ω dt) δφ − J_r(ω dt) M_R dt δβ`),
+    ///   and the position is the model's, `p ← p(g(u_k + w; θ))`
+    ///   (`δρ = R̂ᵀR_g (J_ρ δw + J_θρ δθ + J_ρ n)`).
     pub fn transition(
         &mut self,
         u: &[Tendons],
@@ -288,99 +301,92 @@ impl<'a> Eskf<'a> {
         let dt = self.asm.dt;
         let n = self.layout.n;
         let with_p = self.layout.calib.is_some();
-        let prev = std::mem::take(&mut self.prev_u);
-        let g0 = self.model(&prev, with_p);
-        let jt0 = to_dyn(&self.jt);
-        let jp0 = to_dyn(&self.jp);
-        let g1 = self.model(u, with_p);
-        self.prev_u = u.to_vec();
-        let jt1 = to_dyn(&self.jt);
-        let dmodel = g0.inverse() * g1;
-        let jl_model = to_dyn6(&lie::compose_jac_left(&dmodel));
-        let mut delta = dmodel;
+        let g = self.model(u, with_p);
+        let mut jt = to_dyn(&self.jt);
+        let mut jp = with_p.then(|| to_dyn(&self.jp));
         let fd = self.free_disk();
         let mut phi = DMatrix::zeros(6, n);
         let gyro = match (self.layout.gyro, gyro, &self.imu) {
             (Some(b), Some(w), Some(s)) => Some((b, w, s.mount(fd).rotation)),
             _ => None,
         };
-        if let Some((b, w, m)) = gyro {
-            let mr = m.to_rotation_matrix().into_inner();
-            let omega = mr * (w - self.gyro_bias[fd]) * dt;
-            delta.rotation = lie::exp_so3(&omega);
-            let d = -lie::jr_so3(&omega) * mr * dt;
-            phi.view_mut((0, b + 3 * fd), (3, 3))
-                .copy_from(&DMatrix::from_iterator(3, 3, d.iter().copied()));
-        }
-        let cmat = (delta.rotation.inverse() * dmodel.rotation)
-            .to_rotation_matrix()
-            .into_inner();
-        let cmat = DMatrix::from_iterator(3, 3, cmat.iter().copied());
-        let mut param = |off: Option<usize>, j0: &DMatrix<f64>, j1: &DMatrix<f64>| {
-            if let Some(o) = off {
-                let mut d = j1 - &jl_model * j0;
-                if gyro.is_some() {
-                    // rotation from the gyro; the model's translation seen
-                    // from the gyro's rotation
-                    let pos = &cmat * d.rows(3, 3);
-                    d.rows_mut(3, 3).copy_from(&pos);
-                    d.rows_mut(0, 3).fill(0.0);
+        self.last_gyro = gyro.is_some();
+        match gyro {
+            None => self.x = g,
+            Some((b, w, m)) => {
+                let mr = m.to_rotation_matrix().into_inner();
+                let omega = mr * (w - self.gyro_bias[fd]) * dt;
+                let e = lie::exp_so3(&omega);
+                let rot = self.x.rotation * e;
+                let et = e.inverse().to_rotation_matrix().into_inner();
+                phi.view_mut((0, 6), (3, 3))
+                    .copy_from(&DMatrix::from_iterator(3, 3, et.iter().copied()));
+                let d = -lie::jr_so3(&omega) * mr * dt;
+                phi.view_mut((0, b + 3 * fd), (3, 3))
+                    .copy_from(&DMatrix::from_iterator(3, 3, d.iter().copied()));
+                // the model's position, seen from the gyro's rotation
+                let c = (rot.inverse() * g.rotation)
+                    .to_rotation_matrix()
+                    .into_inner();
+                let c = DMatrix::from_iterator(3, 3, c.iter().copied());
+                let fix = |j: &mut DMatrix<f64>| {
+                    let pos = &c * j.rows(3, 3);
+                    j.rows_mut(3, 3).copy_from(&pos);
+                    j.rows_mut(0, 3).fill(0.0);
+                };
+                fix(&mut jt);
+                if let Some(jp) = jp.as_mut() {
+                    fix(jp);
                 }
-                phi.view_mut((0, o), (6, d.ncols())).copy_from(&d);
+                self.x = Isometry3::from_parts(g.translation, rot);
             }
-        };
-        param(self.layout.walk, &jt0, &jt1);
-        if with_p {
-            let jp1 = to_dyn(&self.jp);
-            param(self.layout.calib, &jp0, &jp1);
         }
-        self.x *= delta;
-        phi.view_mut((0, 6), (6, 6))
-            .copy_from(&to_dyn6(&lie::compose_jac_left(&delta)));
-        (phi, jt1)
+        if let Some(w) = self.layout.walk {
+            phi.view_mut((0, w), (6, jt.ncols())).copy_from(&jt);
+        }
+        if let (Some(c), Some(jp)) = (self.layout.calib, &jp) {
+            phi.view_mut((0, c), (6, jp.ncols())).copy_from(jp);
+        }
+        (phi, jt)
     }
 
     /// Propagate to the commanded lengths `u`; `gyro`: the free IMU's gyro
     /// reading at this sample (used when the gyro blocks exist).
-    /// `P ← Φ P Φᵀ + Q` with `Q`: the white actuator noise of the increment
-    /// on `X` (and the walk when it is not a state), the walk's step `ν`
-    /// jointly on `w` and `X` (`δw += ν`, `δX += J_k ν`), the gyro's angle
-    /// random walk, and the biases' random walks.
+    /// `P ← Φ P Φᵀ + Q`, `Q`: the white actuator noise `J σ_n² Jᵀ` and the
+    /// white model error (`model_sigma`) on `X`
+    /// (plus the walk `J σ_w² dt Jᵀ` when it is not a state), the walk's
+    /// step `ν` jointly on `w` and `X` (`δw += ν`, `δX += J ν`), the gyro's
+    /// angle random walk, and the biases' random walks.
     pub fn predict(&mut self, u: &[Tendons], gyro: Option<Vector3<f64>>) {
         let dt = self.asm.dt;
-        let used_gyro = self.layout.gyro.is_some() && gyro.is_some();
         let (phi, jt) = self.transition(u, gyro);
+        let used_gyro = self.last_gyro;
         // P ← Φ P Φᵀ, Φ = I but for the rows of X
         let rows = &phi * &self.p;
         self.p.rows_mut(6, 6).copy_from(&rows);
         let cols = &self.p * phi.transpose();
         self.p.columns_mut(6, 6).copy_from(&cols);
         let q = if self.layout.walk.is_some() {
-            2.0 * self.asm.noise.powi(2)
+            self.asm.noise.powi(2)
         } else {
-            2.0 * self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
+            self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
         };
         let mut qx = &jt * jt.transpose() * q;
         if let (true, Some(s)) = (used_gyro, &self.imu) {
             let a = s.model.gyro.noise_density.powi(2) * dt;
-            qx.rows_mut(0, 3).fill(0.0);
-            qx.columns_mut(0, 3).fill(0.0);
             for i in 0..3 {
-                qx[(i, i)] = a;
+                qx[(i, i)] += a;
             }
         }
         for i in 0..6 {
-            qx[(i, i)] += FLOOR * 1e-2;
+            qx[(i, i)] += self.model_var[i / 3];
         }
         let mut px = self.p.view_mut((6, 6), (6, 6));
         px += qx;
         if let Some(w) = self.layout.walk {
             let a = self.asm.walk.powi(2) * dt;
             let m = self.walk.len() * 3;
-            let mut jq = jt.clone() * a;
-            if used_gyro {
-                jq.rows_mut(0, 3).fill(0.0);
-            }
+            let jq = &jt * a;
             let xx = &jq * jt.transpose();
             let mut px = self.p.view_mut((6, 6), (6, 6));
             px += &xx;
@@ -485,34 +491,39 @@ impl<'a> Eskf<'a> {
         }
     }
 
-    /// The PCC model as a measurement of `X` at the commanded lengths `u`:
-    /// `ν = −local(g(u + w; θ), X)`,
-    /// `H = [D_b on δX, D_a J on δw, D_a J_θ on δθ]` ([`lie::local_jacobians`]),
-    /// `R = D_a J σ_n² Jᵀ D_aᵀ`.
+    /// The PCC model as a measurement of `X`'s rotation at the commanded
+    /// lengths `u` (when a gyro carries the rotation; otherwise `X` is the
+    /// model's and this adds nothing): `ν = −Log(R_gᵀ R_X)`,
+    /// `H = [D_b on δX, D_a J on δw, D_a J_θ on δθ]` (rotation rows of
+    /// [`lie::local_jacobians`]), `R = D_a J σ_n² Jᵀ D_aᵀ`.
     pub fn model_measurement(&mut self, u: &[Tendons]) -> Measurement {
         let with_p = self.layout.calib.is_some();
         let g = self.model(u, with_p);
         let (da, db) = lie::local_jacobians(&g, &self.x);
         let res = lie::local(&g, &self.x);
-        let nu = DVector::from_iterator(6, (-res).iter().copied());
+        let nu = DVector::from_iterator(3, (-res).iter().take(3).copied());
         let da = to_dyn6(&da);
-        let daj = &da * to_dyn(&self.jt);
-        let mut h: Vec<Block> = vec![(6, to_dyn6(&db))];
+        let daj = (&da * to_dyn(&self.jt)).rows(0, 3).clone_owned();
+        let mut h: Vec<Block> = vec![(6, to_dyn6(&db).rows(0, 3).clone_owned())];
         if let Some(w) = self.layout.walk {
             h.push((w, daj.clone()));
         }
         if let Some(c) = self.layout.calib {
-            h.push((c, &da * to_dyn(&self.jp)));
+            h.push((c, (&da * to_dyn(&self.jp)).rows(0, 3).clone_owned()));
         }
         let mut r = &daj * daj.transpose() * self.asm.noise.powi(2);
-        for i in 0..6 {
+        for i in 0..3 {
             r[(i, i)] += FLOOR;
         }
         Measurement { nu, h, r }
     }
 
-    /// The PCC model as a measurement (see [`Self::model_measurement`]).
+    /// The PCC model as a measurement (see [`Self::model_measurement`]);
+    /// skipped unless the gyro carried `X` in the last prediction.
     pub fn update_model(&mut self, u: &[Tendons]) -> bool {
+        if !self.last_gyro {
+            return false;
+        }
         let m = self.model_measurement(u);
         self.update(&m)
     }
@@ -703,6 +714,7 @@ mod tests {
             calibration: Some([0.03, 0.02, 0.001]),
             calibration_common: [0.0; 3],
             calibration_consider: true,
+            model_sigma: [1e-4, 1e-5],
             use_gyro: true,
             use_orientation: true,
         };
