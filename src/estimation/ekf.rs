@@ -35,7 +35,7 @@ use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, Translation3, Vector3, Vect
 
 use super::config::EkfConfig;
 pub use super::config::Prediction;
-use super::model::{TangentJac, relative_jacobians};
+use super::model::{Frames, TangentJac, gram, relative_jacobians, relative_tendon_jacobian};
 use super::track::{Estimate, Inputs, Track};
 use crate::gait::End;
 use crate::kinematics::Tendons;
@@ -182,6 +182,7 @@ pub struct Ekf<'a> {
     pub anchored: End,
     prev_g: Isometry3<f64>,
     jt: TangentJac,
+    frames: Frames,
 }
 
 impl<'a> Ekf<'a> {
@@ -217,6 +218,7 @@ impl<'a> Ekf<'a> {
             anchored,
             prev_g: g,
             jt,
+            frames: Vec::with_capacity(sections.len()),
         }
     }
 
@@ -235,7 +237,13 @@ impl<'a> Ekf<'a> {
     /// (yaw is only weakly produced by bending), which the next
     /// configuration turns into tilt and shift.
     pub fn predict(&mut self, u: &[Tendons]) {
-        let g = relative_jacobians(self.sections, self.anchored, u, &[], &mut self.jt, None);
+        let g = relative_tendon_jacobian(
+            self.sections,
+            self.anchored,
+            u,
+            &mut self.jt,
+            &mut self.frames,
+        );
         let (mu, f) = match self.prediction {
             Prediction::Increment => {
                 let delta = self.prev_g.inverse() * g;
@@ -256,14 +264,17 @@ impl<'a> Ekf<'a> {
                 (mu, f)
             }
         };
-        let w = from_tangent(&mu) * &self.jt;
-        let wq = (&w * w.transpose()) * self.q;
-        self.p = f * self.p * f.transpose() + wq.fixed_view::<6, 6>(0, 0);
+        // W Q Wᵀ = q J_μ⁻¹ (J Jᵀ) J_μ⁻ᵀ
+        let ti = from_tangent(&mu);
+        let wq = ti * gram(&self.jt) * ti.transpose() * self.q;
+        self.p = f * self.p * f.transpose() + wq;
         self.p += Matrix6::identity() * 1e-16;
         symmetrize(&mut self.p);
         self.mu = mu;
         self.prev_g = g;
-        self.prev_jt.copy_from(&self.jt);
+        if self.prediction == Prediction::Transport {
+            self.prev_jt.copy_from(&self.jt);
+        }
     }
 
     /// Update with the measured relative orientation `z` (the free disk's
@@ -316,7 +327,9 @@ impl<'a> Ekf<'a> {
         self.p = g * self.p * g.transpose();
         symmetrize(&mut self.p);
         self.anchored = self.anchored.other();
-        self.prev_jt = lie::inverse_jac(&self.prev_g) * &self.prev_jt;
+        if self.prediction == Prediction::Transport {
+            self.prev_jt = lie::inverse_jac(&self.prev_g) * &self.prev_jt;
+        }
         self.prev_g = self.prev_g.inverse();
     }
 

@@ -27,18 +27,18 @@
 //! * World estimates: anchored disk `A` (covariance `P_AA`); free disk
 //!   `A·X` with `[J_l(X) I] P_{AX,AX} [J_l(X) I]ᵀ`.
 //!
-//! Covariance updates use the Joseph form, valid for any gain, evaluated in
-//! `O(n²m)` as `P − K Uᵀ − U Kᵀ + K S Kᵀ` (`U = P Hᵀ`, `H` kept as column
-//! blocks). With `calibration_consider` (default) the calibration states
-//! are *consider* states (Schmidt–Kalman): their rows of `K` are zero, so
-//! they are never updated but their uncertainty and correlations are
-//! carried; the calibration is observable only weakly (through products
-//! with the walk) and an EKF estimate of it is biased.
+//! Covariance updates are `P ← P − U S⁻¹ Uᵀ` (`U = P Hᵀ`, `H` kept as
+//! column blocks), symmetrized. With `calibration_consider` (default) the
+//! calibration states are *consider* states (Schmidt–Kalman): their rows
+//! of `K` are zero, so they are never updated but their uncertainty and
+//! correlations are carried (the Joseph form with that gain leaves their
+//! block of `P` as it was); the calibration is observable only weakly
+//! (through products with the walk) and an EKF estimate of it is biased.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use super::config::EskfConfig;
-use super::model::{Calib, TangentJac, calibrated, relative_jacobians};
+use super::model::{Calib, Frames, TangentJac, calibrated, jacobians_into};
 use super::track::{Estimate, Inputs, Track};
 use crate::gait::End;
 use crate::kinematics::Tendons;
@@ -150,6 +150,7 @@ pub struct Eskf<'a> {
     jt: TangentJac,
     jp: TangentJac,
     tmp: Vec<Tendons>,
+    frames: Frames,
 }
 
 const FLOOR: f64 = 1e-14;
@@ -200,6 +201,7 @@ impl<'a> Eskf<'a> {
             jt: TangentJac::zeros(3 * ns),
             jp: TangentJac::zeros(3 * ns),
             tmp: Vec::with_capacity(ns),
+            frames: Vec::with_capacity(ns),
         };
         let n2 = asm.noise * asm.noise;
         let with_p = layout.calib.is_some();
@@ -262,13 +264,14 @@ impl<'a> Eskf<'a> {
         );
         calibrated(self.nominal, &self.calib, &mut self.secs);
         let jp = with_params.then_some(&mut self.jp);
-        relative_jacobians(
+        jacobians_into(
             &self.secs,
             self.anchored,
             &self.tmp,
             &self.calib,
             &mut self.jt,
             jp,
+            &mut self.frames,
         )
     }
 
@@ -415,47 +418,49 @@ impl<'a> Eskf<'a> {
     }
 
     fn symmetrize(&mut self) {
-        let n = self.layout.n;
-        for i in 0..n {
-            for j in 0..i {
-                let m = 0.5 * (self.p[(i, j)] + self.p[(j, i)]);
-                self.p[(i, j)] = m;
-                self.p[(j, i)] = m;
-            }
-        }
+        let t = self.p.transpose();
+        self.p += t;
+        self.p *= 0.5;
     }
 
     /// A generic update: innovation, `H` as column blocks, noise.
+    ///
+    /// `U = P Hᵀ`, `S = H U + R`, `K = U S⁻¹` with the consider rows set to
+    /// zero (Schmidt); the Joseph form with that gain reduces to
+    /// `P ← P − U S⁻¹ Uᵀ` everywhere but the consider block, which keeps
+    /// its value.
     pub fn update(&mut self, m: &Measurement) -> bool {
         let n = self.layout.n;
         let k_dim = m.nu.len();
-        // U = P Hᵀ (n × m)
         let mut u = DMatrix::zeros(n, k_dim);
         for (c, b) in &m.h {
             u.gemm(1.0, &self.p.columns(*c, b.ncols()), &b.transpose(), 1.0);
         }
-        // S = H U + R
         let mut s = m.r.clone();
         for (c, b) in &m.h {
             s.gemm(1.0, b, &u.rows(*c, b.ncols()), 1.0);
         }
         let s = 0.5 * (&s + s.transpose());
-        let Some(chol) = s.clone().cholesky() else {
+        let Some(chol) = s.cholesky() else {
             return false;
         };
-        // K = U S⁻¹; consider states (Schmidt) get no gain
-        let mut k = chol.solve(&u.transpose()).transpose();
+        // V = S⁻¹ Uᵀ (m × n), with the small inverse
+        let v = chol.inverse() * u.transpose();
+        let mut dx = v.transpose() * &m.nu;
+        // P −= U V as m axpys per column (k = m is too thin for a gemm kernel)
+        for j in 0..n {
+            let mut pj = self.p.column_mut(j);
+            for r in 0..k_dim {
+                pj.axpy(-v[(r, j)], &u.column(r), 1.0);
+            }
+        }
         if let (Some(c), true) = (self.layout.calib, self.consider) {
             let w = 3 * self.calib.len();
-            k.rows_mut(c, w).fill(0.0);
+            dx.rows_mut(c, w).fill(0.0);
+            let mut pcc = self.p.view_mut((c, c), (w, w));
+            pcc.gemm(1.0, &u.rows(c, w), &v.columns(c, w), 1.0);
         }
-        let dx = &k * &m.nu;
-        // Joseph form for any gain, in O(n²m): P ← P − K Uᵀ − U Kᵀ + K S Kᵀ
-        let ks = &k * &s;
-        self.p.gemm(-1.0, &k, &u.transpose(), 1.0);
-        self.p.gemm(-1.0, &u, &k.transpose(), 1.0);
-        self.p.gemm(1.0, &ks, &k.transpose(), 1.0);
-        self.symmetrize();
+        // (symmetrized once per sample, in `predict`)
         self.inject(&dx);
         true
     }
@@ -604,7 +609,7 @@ impl<'a> Eskf<'a> {
 
     /// World estimates of the anchored and the free disk.
     pub fn world(&self) -> (Estimate, Estimate) {
-        let paa = Matrix6::from_fn(|i, j| self.p[(i, j)]);
+        let paa = Matrix6::from_fn(|i, j| 0.5 * (self.p[(i, j)] + self.p[(j, i)]));
         let mut b = nalgebra::SMatrix::<f64, 6, 12>::zeros();
         b.fixed_view_mut::<6, 6>(0, 0)
             .copy_from(&lie::compose_jac_left(&self.x));

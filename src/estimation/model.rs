@@ -16,7 +16,7 @@
 //!   `∂/∂δr` is the tendon direction `δl_j = −(l_j − l̄)/(1 + δr)`
 //!   (the bending vector ω is ∝ 1/r and linear in `l − l̄`).
 
-use nalgebra::{Dyn, Isometry3, OMatrix, U6, Vector3};
+use nalgebra::{Dyn, Isometry3, Matrix3, OMatrix, U6, Vector3};
 
 use crate::gait::End;
 use crate::kinematics::{self, Tendons};
@@ -51,6 +51,26 @@ pub fn relative(sections: &[SectionModel], anchored: End, u: &[Tendons]) -> Isom
     }
 }
 
+/// Per-section scratch of the Jacobians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// Rotation of the section's base.
+    pub base: Matrix3<f64>,
+    /// Rotation at the arc's end.
+    pub arc_end: Matrix3<f64>,
+    /// Position of the arc's end.
+    pub arc_end_p: Vector3<f64>,
+    /// Arc end position in the section's base frame.
+    pub arc_local: Vector3<f64>,
+    /// `∂p/∂l` of the arc end, base frame.
+    pub dp: Matrix3<f64>,
+    /// Angular columns of the arc end, base frame.
+    pub dw: Matrix3<f64>,
+}
+
+/// Scratch of [`relative_tendon_jacobian`] (reuse it to avoid allocating).
+pub type Frames = Vec<Frame>;
+
 /// Relative pose and its body-frame tendon Jacobian (6 × 3N) in `jt`; with
 /// `jp`, also the calibration Jacobian (6 × 3N, per section δr, δs, δL) at
 /// calibration `calib` (the sections passed are already calibrated).
@@ -62,20 +82,71 @@ pub fn relative_jacobians(
     jt: &mut TangentJac,
     jp: Option<&mut TangentJac>,
 ) -> Isometry3<f64> {
-    let n = sections.len();
-    let Ok((tip, j)) = kinematics::tip_jacobian(sections, u, &Isometry3::identity()) else {
-        *jt = TangentJac::zeros(3 * n);
-        return Isometry3::identity();
-    };
-    let rt = tip.rotation.inverse().to_rotation_matrix().into_inner();
+    let mut frames = Vec::with_capacity(sections.len());
+    jacobians_into(sections, anchored, u, calib, jt, jp, &mut frames)
+}
+
+/// [`relative_jacobians`] without the calibration, allocation-free once
+/// `jt` and `frames` have their sizes.
+pub fn relative_tendon_jacobian(
+    sections: &[SectionModel],
+    anchored: End,
+    u: &[Tendons],
+    jt: &mut TangentJac,
+    frames: &mut Frames,
+) -> Isometry3<f64> {
+    jacobians_into(sections, anchored, u, &[], jt, None, frames)
+}
+
+/// The Jacobians: the [`kinematics::tip_jacobian`] columns (`ω = R_k w_j`,
+/// `ṗ = R_k ∂p_j + ω × (p_tip − p_arc_end,k)`) rotated into the tip frame,
+/// the calibration columns of the module docs, then everything through
+/// [`lie::inverse_jac`] when the top is anchored.
+pub fn jacobians_into(
+    sections: &[SectionModel],
+    anchored: End,
+    u: &[Tendons],
+    calib: &[Calib],
+    jt: &mut TangentJac,
+    jp: Option<&mut TangentJac>,
+    frames: &mut Frames,
+) -> Isometry3<f64> {
+    let n = sections.len().min(u.len());
     if jt.ncols() != 3 * n {
         *jt = TangentJac::zeros(3 * n);
     }
-    for c in 0..3 * n {
-        let w = rt * j.fixed_view::<3, 1>(3, c);
-        let v = rt * j.fixed_view::<3, 1>(0, c);
-        jt.fixed_view_mut::<3, 1>(0, c).copy_from(&w);
-        jt.fixed_view_mut::<3, 1>(3, c).copy_from(&v);
+    frames.clear();
+    let mut frame = Isometry3::identity();
+    for (sec, l) in sections.iter().zip(u) {
+        let arc = kinematics::chain::section_arc(sec, l);
+        let local = arc.end_pose();
+        let arc_end = frame * local;
+        let (dp, dw) =
+            kinematics::chain::arc_derivatives(&arc, sec.tendon_radius, sec.length_scale);
+        frames.push(Frame {
+            base: frame.rotation.to_rotation_matrix().into_inner(),
+            arc_end: arc_end.rotation.to_rotation_matrix().into_inner(),
+            arc_end_p: arc_end.translation.vector,
+            arc_local: local.translation.vector,
+            dp,
+            dw,
+        });
+        frame = arc_end * nalgebra::Translation3::new(0.0, 0.0, sec.link_length);
+    }
+    let tip = frame;
+    let rt = tip.rotation.inverse().to_rotation_matrix().into_inner();
+    let p_tip = tip.translation.vector;
+    for (k, f) in frames.iter().enumerate() {
+        let lever = p_tip - f.arc_end_p;
+        let wj = f.base * f.dw;
+        let pj = f.base * f.dp;
+        for j in 0..3 {
+            let w = wj.column(j).into_owned();
+            let v = pj.column(j) + w.cross(&lever);
+            let c = 3 * k + j;
+            jt.fixed_view_mut::<3, 1>(0, c).copy_from(&(rt * w));
+            jt.fixed_view_mut::<3, 1>(3, c).copy_from(&(rt * v));
+        }
     }
     let mut jp = jp;
     if let Some(jp) = jp.as_deref_mut() {
@@ -83,23 +154,20 @@ pub fn relative_jacobians(
             *jp = TangentJac::zeros(3 * n);
         }
         jp.fill(0.0);
-        let chain = kinematics::forward(sections, u, &Isometry3::identity())
-            .expect("sizes were checked by tip_jacobian");
-        for (k, (sp, l)) in chain.sections.iter().zip(u).enumerate() {
+        for (k, (f, l)) in frames.iter().zip(u).enumerate() {
             let c = calib.get(k).copied().unwrap_or([0.0; 3]);
             // δr: tendon direction −(l − l̄)/(1 + δr)
             let mean = (l[0] + l[1] + l[2]) / 3.0;
             let mut col = nalgebra::Vector6::zeros();
             for i in 0..3 {
-                col += jt.column(3 * k + i) * (-(l[i] - mean) / (1.0 + c[0]));
+                col += jt.fixed_view::<6, 1>(0, 3 * k + i) * (-(l[i] - mean) / (1.0 + c[0]));
             }
-            jp.set_column(3 * k, &col);
+            jp.fixed_view_mut::<6, 1>(0, 3 * k).copy_from(&col);
             // δs: translation of the arc end, p_arc/(1 + δs), in the section base frame
-            let p_arc = sp.base.rotation * sp.arc.end_pose().translation.vector / (1.0 + c[1]);
-            let v = rt * p_arc;
+            let v = rt * (f.base * f.arc_local) / (1.0 + c[1]);
             jp.fixed_view_mut::<3, 1>(3, 3 * k + 1).copy_from(&v);
             // δL: along the arc's end tangent
-            let v = rt * (sp.arc_end.rotation * Vector3::z());
+            let v = rt * f.arc_end.column(2);
             jp.fixed_view_mut::<3, 1>(3, 3 * k + 2).copy_from(&v);
         }
     }
@@ -107,13 +175,29 @@ pub fn relative_jacobians(
         End::Bottom => tip,
         End::Top => {
             let ji = lie::inverse_jac(&tip);
-            *jt = ji * &*jt;
+            for c in 0..3 * n {
+                let col = ji * jt.fixed_view::<6, 1>(0, c);
+                jt.fixed_view_mut::<6, 1>(0, c).copy_from(&col);
+            }
             if let Some(jp) = jp {
-                *jp = ji * &*jp;
+                for c in 0..3 * n {
+                    let col = ji * jp.fixed_view::<6, 1>(0, c);
+                    jp.fixed_view_mut::<6, 1>(0, c).copy_from(&col);
+                }
             }
             tip.inverse()
         }
     }
+}
+
+/// `J Jᵀ` of a 6 × k Jacobian, without allocating.
+pub fn gram(j: &TangentJac) -> nalgebra::Matrix6<f64> {
+    let mut g = nalgebra::Matrix6::zeros();
+    for c in 0..j.ncols() {
+        let col = j.fixed_view::<6, 1>(0, c);
+        g += col * col.transpose();
+    }
+    g
 }
 
 #[cfg(test)]
@@ -141,6 +225,10 @@ mod tests {
             let mut jt = TangentJac::zeros(9);
             let mut jp = TangentJac::zeros(9);
             let g = relative_jacobians(&secs, end, &u, &calib, &mut jt, Some(&mut jp));
+            let mut jf = TangentJac::zeros(9);
+            let gf = relative_tendon_jacobian(&secs, end, &u, &mut jf, &mut Vec::new());
+            assert!(lie::local(&g, &gf).amax() < 1e-15 && (&jf - &jt).amax() < 1e-12);
+            assert!((gram(&jt) - &jt * jt.transpose()).amax() < 1e-9);
             let h = 1e-7;
             for c in 0..9 {
                 let (mut up, mut um) = (u.clone(), u.clone());
