@@ -452,31 +452,31 @@ pub fn run_seeds(
         })
         .collect::<Result<_, _>>()?;
     let mut summary = outcomes[0].summary.clone();
-    if n > 1 {
-        if let Some(e) = &outcomes[0].eval {
-            let tables: Vec<&BTreeMap<String, Metrics>> = outcomes
-                .iter()
-                .filter_map(|o| o.eval.as_ref().map(|e| &e.metrics))
-                .collect();
-            summary.estimators = Some(
-                metrics::aggregate_all(&tables)
-                    .into_iter()
-                    .map(|(k, v)| (k, serde_json::Value::Object(v)))
-                    .collect(),
-            );
-            let mut inf = info(scene, e, seeds.clone());
-            inf.per_seed = outcomes
-                .iter()
-                .zip(&seeds)
-                .filter_map(|(o, s)| {
-                    o.eval.as_ref().map(|e| SeedScores {
-                        seed: *s,
-                        estimators: e.metrics.clone(),
-                    })
+    if n > 1
+        && let Some(e) = &outcomes[0].eval
+    {
+        let tables: Vec<&BTreeMap<String, Metrics>> = outcomes
+            .iter()
+            .filter_map(|o| o.eval.as_ref().map(|e| &e.metrics))
+            .collect();
+        summary.estimators = Some(
+            metrics::aggregate_all(&tables)
+                .into_iter()
+                .map(|(k, v)| (k, serde_json::Value::Object(v)))
+                .collect(),
+        );
+        let mut inf = info(scene, e, seeds.clone());
+        inf.per_seed = outcomes
+            .iter()
+            .zip(&seeds)
+            .filter_map(|(o, s)| {
+                o.eval.as_ref().map(|e| SeedScores {
+                    seed: *s,
+                    estimators: e.metrics.clone(),
                 })
-                .collect();
-            summary.estimation = Some(inf);
-        }
+            })
+            .collect();
+        summary.estimation = Some(inf);
     }
     Ok((outcomes, summary))
 }

@@ -57,7 +57,7 @@ fn diagnose() {
             acc[2] += m.nees_mean.unwrap_or(0.0);
             acc[3] += m.nees_in_bounds.unwrap_or(0.0);
             acc[4] += 1.0;
-            if seeds > 1 && !std::env::var("VERBOSE").is_ok() {
+            if seeds > 1 && std::env::var("VERBOSE").is_err() {
                 continue;
             }
             println!(

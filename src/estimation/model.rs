@@ -159,8 +159,8 @@ pub fn jacobians_into(
             // δr: tendon direction −(l − l̄)/(1 + δr)
             let mean = (l[0] + l[1] + l[2]) / 3.0;
             let mut col = nalgebra::Vector6::zeros();
-            for i in 0..3 {
-                col += jt.fixed_view::<6, 1>(0, 3 * k + i) * (-(l[i] - mean) / (1.0 + c[0]));
+            for (i, li) in l.iter().enumerate() {
+                col += jt.fixed_view::<6, 1>(0, 3 * k + i) * (-(li - mean) / (1.0 + c[0]));
             }
             jp.fixed_view_mut::<6, 1>(0, 3 * k).copy_from(&col);
             // δs: translation of the arc end, p_arc/(1 + δs), in the section base frame
