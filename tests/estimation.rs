@@ -526,7 +526,7 @@ fn bad_imu_and_estimator_sections_exit_2_with_every_problem() {
     ] {
         assert!(err.contains(want), "missing {want:?} in\n{err}");
     }
-    // a bad IMU model file: every problem, naming the file
+    // a bad IMU model file: every problem, naming the file (via the scene)
     let (code, err) = bad(
         &format!("{GAIT}[imu]\nmodel = \"IMU\"\n"),
         Some(
@@ -560,6 +560,9 @@ fn bad_imu_and_estimator_sections_exit_2_with_every_problem() {
 #[test]
 fn the_shipped_imu_models_load_and_name_their_source() {
     for f in ["bmi088", "adis16470"] {
+        let (code, out, err) = kresling(&["check", &format!("models/imu/{f}.toml")]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("ok: IMU model"), "{out}");
         let m = ImuModel::load(Path::new(&format!("models/imu/{f}.toml"))).unwrap();
         assert!(m.source.contains("data sheet"), "{f}");
         assert!(

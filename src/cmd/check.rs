@@ -1,4 +1,4 @@
-//! `kresling check FILE`: a model or a scene.
+//! `kresling check FILE`: a robot model, an IMU model or a scene.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -7,6 +7,7 @@ use clap::Args;
 use kresling::RobotModel;
 use kresling::input::read_toml;
 use kresling::scene::Scene;
+use kresling::sensors::imu::ImuModel;
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {
@@ -30,6 +31,20 @@ pub fn run(a: CheckArgs) -> anyhow::Result<ExitCode> {
             s.pipe.as_ref().map_or("none", |p| p.kind),
             s.contact.model.name(),
             s.contact.rule.bodies.name()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !table.contains_key("sections")
+        && (table.contains_key("gyro") || table.contains_key("ahrs") || table.contains_key("accel"))
+    {
+        let m = ImuModel::from_table(&a.file, &table)?;
+        println!(
+            "{}: ok: IMU model {:?} ({}), gyro noise {:.3e} rad/s/√Hz, AHRS heading drift {:.3e} rad/√s",
+            a.file.display(),
+            m.name,
+            m.source,
+            m.gyro.noise_density,
+            m.ahrs.drift[2]
         );
         return Ok(ExitCode::SUCCESS);
     }

@@ -35,7 +35,7 @@ pub struct Cli {
 enum Command {
     /// Forward kinematics of a robot model for given tendon lengths.
     Fk(fk::FkArgs),
-    /// Validate a model or scene file and report every problem (exit 0 or 2).
+    /// Validate a robot model, IMU model or scene file and report every problem (exit 0 or 2).
     Check(check::CheckArgs),
     /// Run a scene: gait, contact, outputs.
     Run(run::RunArgs),

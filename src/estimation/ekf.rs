@@ -149,6 +149,47 @@ pub fn pinv(j: &TangentJac) -> nalgebra::OMatrix<f64, nalgebra::Dyn, nalgebra::U
     j.transpose() * inv
 }
 
+/// `M P Mᵀ` for `M = [[I, a], [0, b]]` (3 × 3 blocks), the shape of both
+/// `F` and the Joseph factor `I − K H` (`H = [0 I]`), in 8 block products.
+pub fn sandwich(p: &Matrix6<f64>, a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix6<f64> {
+    let blk = |r: usize, c: usize| -> Matrix3<f64> { p.fixed_view::<3, 3>(r, c).into_owned() };
+    let (ppp, ppa, pap, paa) = (blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3));
+    // X = M P
+    let xpp = ppp + a * pap;
+    let xpa = ppa + a * paa;
+    let xap = b * pap;
+    let xaa = b * paa;
+    // X Mᵀ, Mᵀ = [[I, 0], [aᵀ, bᵀ]]
+    let mut out = Matrix6::zeros();
+    out.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(xpp + xpa * a.transpose()));
+    out.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(xpa * b.transpose()));
+    out.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&(xap + xaa * a.transpose()));
+    out.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(xaa * b.transpose()));
+    out
+}
+
+/// `J_μ⁻¹ G J_μ⁻ᵀ` for a tangent covariance `G` (rows `[φ; ρ]`), with
+/// `J_μ⁻¹ = [[0, R], [E⁻¹R, 0]]`: the Euler-coordinate covariance.
+pub fn tangent_to_state(mu: &Vector6<f64>, g: &Matrix6<f64>) -> Matrix6<f64> {
+    let r = rot(mu);
+    let er = lie::euler_rate_inv(&rpy_of(mu)) * r;
+    let blk = |o: usize, c: usize| -> Matrix3<f64> { g.fixed_view::<3, 3>(o, c).into_owned() };
+    let (gff, gfr, grr) = (blk(0, 0), blk(0, 3), blk(3, 3));
+    let mut out = Matrix6::zeros();
+    let pp = r * grr * r.transpose();
+    let pa = r * gfr.transpose() * er.transpose();
+    let aa = er * gff * er.transpose();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&pp);
+    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&pa);
+    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&pa.transpose());
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&aa);
+    out
+}
+
 /// Wrap the angles of a state (entries 3..6) to (−π, π].
 fn wrap_state(mu: &mut Vector6<f64>) {
     for i in 3..6 {
@@ -264,10 +305,11 @@ impl<'a> Ekf<'a> {
                 (mu, f)
             }
         };
-        // W Q Wᵀ = q J_μ⁻¹ (J Jᵀ) J_μ⁻ᵀ
-        let ti = from_tangent(&mu);
-        let wq = ti * gram(&self.jt) * ti.transpose() * self.q;
-        self.p = f * self.p * f.transpose() + wq;
+        // W Q Wᵀ = q J_μ⁻¹ (J Jᵀ) J_μ⁻ᵀ; F P Fᵀ by blocks (F = [[I, a], [0, b]])
+        let wq = tangent_to_state(&mu, &gram(&self.jt)) * self.q;
+        let fa = f.fixed_view::<3, 3>(0, 3).into_owned();
+        let fb = f.fixed_view::<3, 3>(3, 3).into_owned();
+        self.p = sandwich(&self.p, &fa, &fb) + wq;
         self.p += Matrix6::identity() * 1e-16;
         symmetrize(&mut self.p);
         self.mu = mu;
@@ -295,8 +337,10 @@ impl<'a> Ekf<'a> {
         let k = self.p * h.transpose() * si;
         self.mu += k * nu;
         wrap_state(&mut self.mu);
-        let ikh = Matrix6::identity() - k * h;
-        self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
+        // Joseph: (I − KH) Σ (I − KH)ᵀ + K R Kᵀ, I − KH = [[I, −K_p], [0, I − K_a]]
+        let kp = -k.fixed_view::<3, 3>(0, 0).into_owned();
+        let ka = Matrix3::identity() - k.fixed_view::<3, 3>(3, 0);
+        self.p = sandwich(&self.p, &kp, &ka) + k * r * k.transpose();
         symmetrize(&mut self.p);
     }
 
@@ -515,6 +559,22 @@ mod tests {
                 r_scale: 1.0,
             },
         )
+    }
+
+    #[test]
+    fn block_products_match_the_dense_ones() {
+        let p =
+            Matrix6::from_fn(|i, j| ((i * 5 + j * 3) % 7) as f64 + if i == j { 9.0 } else { 0.0 });
+        let p = p * p.transpose();
+        let a = Matrix3::from_fn(|i, j| (i as f64 - j as f64) * 0.3 + 0.1);
+        let b = Matrix3::from_fn(|i, j| (i * j) as f64 * 0.2 + if i == j { 1.0 } else { 0.0 });
+        let mut m = Matrix6::identity();
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&a);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&b);
+        assert!((sandwich(&p, &a, &b) - m * p * m.transpose()).amax() < 1e-9);
+        let mu = state();
+        let ti = from_tangent(&mu);
+        assert!((tangent_to_state(&mu, &p) - ti * p * ti.transpose()).amax() < 1e-9);
     }
 
     #[test]

@@ -460,7 +460,7 @@ impl<'a> Eskf<'a> {
             let mut pcc = self.p.view_mut((c, c), (w, w));
             pcc.gemm(1.0, &u.rows(c, w), &v.columns(c, w), 1.0);
         }
-        // (symmetrized once per sample, in `predict`)
+        self.symmetrize();
         self.inject(&dx);
         true
     }
@@ -898,6 +898,42 @@ mod tests {
             (f.p.clone() - &f.p).amax()
         );
         assert_eq!(f.anchored, End::Bottom);
+    }
+
+    #[test]
+    fn covariance_stays_symmetric_positive_definite() {
+        let (m, spec) = setup();
+        let mut f = filter(&m, &spec, End::Bottom);
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(1e-3, -2e-3, 5e-4));
+        for k in 0..20_000usize {
+            let t = k as f64 * 0.05;
+            let u: Vec<Tendons> = (0..3)
+                .map(|s| {
+                    let mut l = [0.0; 3];
+                    for (i, x) in l.iter_mut().enumerate() {
+                        *x = 0.045
+                            + 0.01 * (0.3 * t * (1.0 + 0.2 * s as f64) + 2.1 * i as f64).sin();
+                    }
+                    l
+                })
+                .collect();
+            if k % 100 == 99 {
+                f.rebase();
+            }
+            let gyro = (k % 2 == 0).then_some(Vector3::new(1e-3, 0.0, -2e-3));
+            f.predict(&u, gyro);
+            f.update_model(&u);
+            f.update_ahrs(0, &q);
+            f.update_ahrs(1, &q);
+            f.update_zupt(&Vector3::new(0.0, 1e-3, 0.0));
+            if k % 500 == 0 {
+                let p = f.p.clone();
+                assert!((&p - p.transpose()).amax() == 0.0, "step {k}");
+                assert!(p.cholesky().is_some(), "step {k}: not positive definite");
+                let (a, b) = f.world();
+                assert!(a.cov.unwrap().cholesky().is_some() && b.cov.unwrap().cholesky().is_some());
+            }
+        }
     }
 
     #[test]
