@@ -155,7 +155,7 @@ pub struct EstimationInfo {
     pub imu_model: Option<String>,
     /// IMU output kind, if any.
     pub imu_kind: Option<String>,
-    /// IMU readings lost (first seed).
+    /// IMU readings lost, both IMUs (first seed).
     pub imu_lost: usize,
     /// Estimators asked for but skipped: `[name, reason]`.
     pub skipped: Vec<[String; 2]>,

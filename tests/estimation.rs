@@ -264,6 +264,7 @@ fn lost_and_nan_imu_samples_are_skipped_and_counted() {
         data.top[k].orientation[0] = f64::NAN;
     }
     data.bottom[100] = Reading::LOST;
+    assert_eq!(data.lost(), 1);
     data.bottom.truncate(n - 5); // the last five never arrived
     let e = pipeline::evaluate(&setup, &r, Some(data));
     let c = pipeline::evaluate(&setup, &r, Some(clean));
@@ -287,6 +288,33 @@ fn lost_and_nan_imu_samples_are_skipped_and_counted() {
     // the EKF's predict-only steps carry the covariance forward (it grows)
     let var = |t: &kresling::estimation::track::Track, k: usize| t.top[k].cov.unwrap().trace();
     assert!(var(te, 14) > var(tc, 14));
+}
+
+#[test]
+fn dropouts_are_seeded_skipped_and_counted() {
+    let mut s = scene("estimate-climb");
+    s.imu.as_mut().unwrap().dropout = 0.05;
+    let (r, e) = evaluate(&s);
+    let lost = e.imu.as_ref().unwrap().lost();
+    let n = 2 * r.samples.len();
+    assert!(lost > n / 40 && lost < n / 10, "{lost} of {n}");
+    let t = |name: &str| e.tracks.iter().find(|t| t.name == name).unwrap();
+    assert_eq!(t("eskf").skipped, lost);
+    assert_eq!(t("imu_only").skipped, lost);
+    assert!(t("ekf").skipped <= lost && t("ekf").skipped > lost / 2);
+    for tr in &e.tracks {
+        assert!(
+            tr.top
+                .iter()
+                .all(|x| x.pose.translation.vector.iter().all(|v| v.is_finite()))
+        );
+    }
+    // same seed, same dropouts
+    let (_, e2) = evaluate(&s);
+    let csv = |e: &Evaluation| imu::csv(e.imu.as_ref().unwrap(), s.gait.sample_period);
+    assert_eq!(csv(&e), csv(&e2)); // (NaN ≠ NaN: compare the files)
+    // and the filters still work
+    assert!(e.metrics["eskf"].rmse_orientation_deg < e.metrics["model_only"].rmse_orientation_deg);
 }
 
 #[test]

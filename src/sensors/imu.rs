@@ -368,6 +368,15 @@ impl Reading {
         accel: [f64::NAN; 3],
     };
 
+    /// True when every field is NaN (a lost sample).
+    pub fn is_lost(&self) -> bool {
+        self.orientation
+            .iter()
+            .chain(&self.gyro)
+            .chain(&self.accel)
+            .all(|x| x.is_nan())
+    }
+
     /// The orientation, if finite and of non-degenerate norm.
     pub fn orientation(&self) -> Option<UnitQuaternion<f64>> {
         let [w, x, y, z] = self.orientation;
@@ -402,15 +411,12 @@ impl ImuData {
         if disk == 0 { &self.bottom } else { &self.top }
     }
 
-    /// Samples lost (any IMU).
+    /// Readings lost (every field NaN), both IMUs.
     pub fn lost(&self) -> usize {
         self.bottom
             .iter()
-            .zip(&self.top)
-            .filter(|(a, b)| {
-                a.orientation[0].is_nan() && a.gyro[0].is_nan()
-                    || b.orientation[0].is_nan() && b.gyro[0].is_nan()
-            })
+            .chain(&self.top)
+            .filter(|r| r.is_lost())
             .count()
     }
 }
