@@ -602,6 +602,29 @@ mod tests {
     }
 
     #[test]
+    fn an_orientation_innovation_moves_the_position_through_the_cross_covariance() {
+        let m = RobotModel::load(Path::new("models/kresling-3.toml")).unwrap();
+        let mut f = ekf(&m);
+        // bend the robot (S-shape) so tendon errors tilt and shift the top together
+        for k in 1..=50 {
+            let a = k as f64 / 50.0;
+            let u = vec![
+                [0.045 - 0.002 * a, 0.045 + 0.001 * a, 0.045 + 0.001 * a],
+                [0.045; 3],
+                [0.045 + 0.002 * a, 0.045 - 0.001 * a, 0.045 - 0.001 * a],
+            ];
+            f.predict(&u);
+        }
+        let cross = f.p.fixed_view::<3, 3>(0, 3).amax();
+        assert!(cross > 0.0, "position–orientation cross-covariance");
+        let p0 = f.mu.fixed_rows::<3>(0).into_owned();
+        let z = Vector3::new(f.mu[3] + 2e-3, f.mu[4] - 1e-3, f.mu[5]);
+        f.update(&z, &(Matrix3::identity() * 1e-6));
+        let moved = (f.mu.fixed_rows::<3>(0) - p0).norm();
+        assert!(moved > 1e-6, "the position moved by {moved} m");
+    }
+
+    #[test]
     fn innovations_wrap_across_pi() {
         let m = RobotModel::load(Path::new("models/kresling-3.toml")).unwrap();
         let mut f = ekf(&m);

@@ -251,6 +251,7 @@ impl<'a> Eskf<'a> {
         for i in 0..layout.n {
             e.p[(i, i)] += FLOOR;
         }
+        e.p = (&e.p + e.p.transpose()) * 0.5;
         e
     }
 
@@ -365,16 +366,14 @@ impl<'a> Eskf<'a> {
         let (phi, jt) = self.transition(u, gyro);
         let used_gyro = self.last_gyro;
         // P ← Φ P Φᵀ, Φ = I but for the rows of X
-        let rows = &phi * &self.p;
-        self.p.rows_mut(6, 6).copy_from(&rows);
-        let cols = &self.p * phi.transpose();
-        self.p.columns_mut(6, 6).copy_from(&cols);
+        self.transform_rows(6, &phi);
         let q = if self.layout.walk.is_some() {
             self.asm.noise.powi(2)
         } else {
             self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
         };
         let mut qx = &jt * jt.transpose() * q;
+        qx = (&qx + qx.transpose()) * 0.5;
         if let (true, Some(s)) = (used_gyro, &self.imu) {
             let a = s.model.gyro.noise_density.powi(2) * dt;
             for i in 0..3 {
@@ -391,6 +390,7 @@ impl<'a> Eskf<'a> {
             let m = self.walk.len() * 3;
             let jq = &jt * a;
             let xx = &jq * jt.transpose();
+            let xx = (&xx + xx.transpose()) * 0.5;
             let mut px = self.p.view_mut((6, 6), (6, 6));
             px += &xx;
             let mut pxw = self.p.view_mut((6, w), (6, m));
@@ -414,21 +414,28 @@ impl<'a> Eskf<'a> {
                 self.p[(b + i, b + i)] += a;
             }
         }
-        self.symmetrize();
     }
 
-    fn symmetrize(&mut self) {
-        let t = self.p.transpose();
-        self.p += t;
-        self.p *= 0.5;
+    /// `P ← Φ P Φᵀ` for `Φ` the identity but for `k` rows from `o`, given
+    /// as `phi` (k × n): `R = Φ_o P` replaces those rows and (by symmetry)
+    /// columns, and the `k × k` block becomes `R Φ_oᵀ`, symmetrized. `P`
+    /// stays exactly symmetric.
+    fn transform_rows(&mut self, o: usize, phi: &DMatrix<f64>) {
+        let k = phi.nrows();
+        let r = phi * &self.p;
+        let blk = &r * phi.transpose();
+        let blk = (&blk + blk.transpose()) * 0.5;
+        self.p.rows_mut(o, k).copy_from(&r);
+        self.p.columns_mut(o, k).copy_from(&r.transpose());
+        self.p.view_mut((o, o), (k, k)).copy_from(&blk);
     }
 
     /// A generic update: innovation, `H` as column blocks, noise.
     ///
     /// `U = P Hᵀ`, `S = H U + R`, `K = U S⁻¹` with the consider rows set to
     /// zero (Schmidt); the Joseph form with that gain reduces to
-    /// `P ← P − U S⁻¹ Uᵀ` everywhere but the consider block, which keeps
-    /// its value.
+    /// `P ← P − U S⁻¹ Uᵀ = P − W Wᵀ` (`W = U L⁻ᵀ`, `S = L Lᵀ`) everywhere
+    /// but the consider block, which keeps its value.
     pub fn update(&mut self, m: &Measurement) -> bool {
         let n = self.layout.n;
         let k_dim = m.nu.len();
@@ -440,27 +447,35 @@ impl<'a> Eskf<'a> {
         for (c, b) in &m.h {
             s.gemm(1.0, b, &u.rows(*c, b.ncols()), 1.0);
         }
-        let s = 0.5 * (&s + s.transpose());
+        let s = (&s + s.transpose()) * 0.5;
         let Some(chol) = s.cholesky() else {
             return false;
         };
-        // V = S⁻¹ Uᵀ (m × n), with the small inverse
-        let v = chol.inverse() * u.transpose();
-        let mut dx = v.transpose() * &m.nu;
-        // P −= U V as m axpys per column (k = m is too thin for a gemm kernel)
+        // S = L Lᵀ, W = U L⁻ᵀ: U S⁻¹ Uᵀ = W Wᵀ and K ν = W L⁻¹ ν
+        let Some(li) = chol.l().try_inverse() else {
+            return false;
+        };
+        let w = &u * li.transpose();
+        let mut dx = &w * (&li * &m.nu);
+        // P −= W Wᵀ, column by column; entry (i, j) and (j, i) are the same
+        // products summed in the same order, so P stays exactly symmetric
         for j in 0..n {
             let mut pj = self.p.column_mut(j);
             for r in 0..k_dim {
-                pj.axpy(-v[(r, j)], &u.column(r), 1.0);
+                pj.axpy(-w[(j, r)], &w.column(r), 1.0);
             }
         }
         if let (Some(c), true) = (self.layout.calib, self.consider) {
-            let w = 3 * self.calib.len();
-            dx.rows_mut(c, w).fill(0.0);
-            let mut pcc = self.p.view_mut((c, c), (w, w));
-            pcc.gemm(1.0, &u.rows(c, w), &v.columns(c, w), 1.0);
+            let cw = 3 * self.calib.len();
+            dx.rows_mut(c, cw).fill(0.0);
+            for j in c..c + cw {
+                let mut pj = self.p.column_mut(j);
+                let mut pj = pj.rows_mut(c, cw);
+                for r in 0..k_dim {
+                    pj.axpy(w[(j, r)], &w.column(r).rows(c, cw), 1.0);
+                }
+            }
         }
-        self.symmetrize();
         self.inject(&dx);
         true
     }
@@ -595,13 +610,10 @@ impl<'a> Eskf<'a> {
     pub fn rebase(&mut self) {
         let g = rebase_jacobian(&self.x);
         let n = self.layout.n;
-        let g = DMatrix::from_iterator(12, 12, g.iter().copied());
-        let rows = &g * self.p.rows(0, 12);
-        self.p.rows_mut(0, 12).copy_from(&rows);
-        let cols = self.p.columns(0, 12) * g.transpose();
-        self.p.columns_mut(0, 12).copy_from(&cols);
-        let _ = n;
-        self.symmetrize();
+        let mut rows = DMatrix::zeros(12, n);
+        rows.view_mut((0, 0), (12, 12))
+            .copy_from(&DMatrix::from_iterator(12, 12, g.iter().copied()));
+        self.transform_rows(0, &rows);
         self.anchor *= self.x;
         self.x = self.x.inverse();
         self.anchored = self.anchored.other();
