@@ -27,8 +27,12 @@
 //! * World estimates: anchored disk `A` (covariance `P_AA`); free disk
 //!   `A·X` with `[J_l(X) I] P_{AX,AX} [J_l(X) I]ᵀ`.
 //!
-//! Covariance updates are `P ← P − U S⁻¹ Uᵀ` (`U = P Hᵀ`, `H` kept as
-//! column blocks), symmetrized. With `calibration_consider` (default) the
+//! `X` also carries a white model error (`model_sigma`: what the
+//! linearized PCC model cannot represent). Covariance updates are
+//! `P ← P − U S⁻¹ Uᵀ = P − W Wᵀ` (`U = P Hᵀ`, `H` kept as column blocks,
+//! `W = U L⁻ᵀ`), and predictions and rebases transform only the rows (and,
+//! by symmetry, columns) they touch, so `P` stays exactly symmetric. With
+//! `calibration_consider` (default) the
 //! calibration states are *consider* states (Schmidt–Kalman): their rows
 //! of `K` are zero, so they are never updated but their uncertainty and
 //! correlations are carried (the Joseph form with that gain leaves their
