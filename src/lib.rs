@@ -4,8 +4,9 @@
 //! climb inside pipes. The data flow is the module order:
 //!
 //! scene → [`model`] → [`gait`] and [`kinematics`] → [`body`] →
-//! [`contact`] (analytic | physics) → [`sim`] → outputs → [`render`];
-//! [`sweep`] runs many seeded, varied simulations of a scene.
+//! [`contact`] (analytic | physics) → [`sim`] → [`sensors`] →
+//! [`estimation`] → outputs → [`render`]; [`sweep`] runs many seeded,
+//! varied simulations of a scene.
 //!
 //! ## Conventions
 //! * SI units everywhere: metres, radians, seconds.
@@ -18,6 +19,7 @@
 
 pub mod body;
 pub mod contact;
+pub mod estimation;
 pub mod gait;
 pub mod input;
 pub mod kinematics;
@@ -28,6 +30,7 @@ pub mod pipe;
 pub mod render;
 pub mod run;
 pub mod scene;
+pub mod sensors;
 pub mod sim;
 pub mod sweep;
 

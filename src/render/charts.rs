@@ -478,6 +478,18 @@ fn sigma_norm(s: &[f64]) -> f64 {
     s.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+/// The 3σ band of a row: position (mm) or rotation (deg); 0 without a
+/// covariance.
+fn band(e: &EstimateRow, position: bool) -> f64 {
+    e.sigma3.map_or(0.0, |s| {
+        if position {
+            sigma_norm(&s[..3]) * 1000.0
+        } else {
+            sigma_norm(&s[3..]).to_degrees()
+        }
+    })
+}
+
 /// Image 7a: Estimation error vs sample for every estimator with 3σ bands.
 pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderError> {
     let spec = &data.scene.render;
@@ -489,14 +501,14 @@ pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
         .collect();
     let pos_y = range(
         est.iter()
-            .flat_map(|e| [e.err_pos * 1000.0, sigma_norm(&e.sigma3[..3]) * 1000.0])
+            .flat_map(|e| [e.err_pos * 1000.0, band(e, true)])
             .chain([0.0]),
         0.04,
         0.1,
     );
     let rot_y = range(
         est.iter()
-            .flat_map(|e| [e.err_rot_deg, sigma_norm(&e.sigma3[3..]).to_degrees()])
+            .flat_map(|e| [e.err_rot_deg, band(e, false)])
             .chain([0.0]),
         0.04,
         0.1,
@@ -519,23 +531,19 @@ pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
             mesh(&mut chart, &sample_desc(data), ydesc)?;
             for (k, rows) in per.iter().enumerate() {
                 let c = rgb(C_EST[k % C_EST.len()]);
-                let band: Vec<(f64, f64)> = rows
-                    .iter()
-                    .map(|e| {
-                        let s = if pi == 0 {
-                            sigma_norm(&e.sigma3[..3]) * 1000.0
-                        } else {
-                            sigma_norm(&e.sigma3[3..]).to_degrees()
-                        };
-                        (e.sample as f64, s)
-                    })
-                    .collect();
-                chart
-                    .draw_series(
-                        AreaSeries::new(band, 0.0, c.mix(0.14))
-                            .border_style(c.mix(0.5).stroke_width(1)),
-                    )
-                    .map_err(de)?;
+                let has_band = rows.iter().any(|e| e.sigma3.is_some());
+                if has_band {
+                    let pts: Vec<(f64, f64)> = rows
+                        .iter()
+                        .map(|e| (e.sample as f64, band(e, pi == 0)))
+                        .collect();
+                    chart
+                        .draw_series(
+                            AreaSeries::new(pts, 0.0, c.mix(0.14))
+                                .border_style(c.mix(0.5).stroke_width(1)),
+                        )
+                        .map_err(de)?;
+                }
                 let line: Vec<(f64, f64)> = rows
                     .iter()
                     .map(|e| {
@@ -553,7 +561,11 @@ pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                 chart
                     .draw_series(LineSeries::new(line, st))
                     .map_err(de)?
-                    .label(format!("{} (band: 3σ)", names[k]))
+                    .label(if has_band {
+                        format!("{} (band: 3σ)", names[k])
+                    } else {
+                        names[k].clone()
+                    })
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], st));
             }
             labels(&mut chart, SeriesLabelPosition::UpperRight)?;

@@ -76,10 +76,11 @@ pub struct EstimateRow {
     pub err_pos: f64,
     /// Rotation error (degrees).
     pub err_rot_deg: f64,
-    /// 3σ bounds: x, y, z (m), then rotation x, y, z (rad).
-    pub sigma3: [f64; 6],
-    /// Normalised estimation error squared.
-    pub nees: f64,
+    /// 3σ bounds: x, y, z (m), then rotation x, y, z (rad); `None` for an
+    /// estimator without a covariance (empty cells).
+    pub sigma3: Option<[f64; 6]>,
+    /// Normalised estimation error squared (`None` without a covariance).
+    pub nees: Option<f64>,
 }
 
 /// Everything the renderer reads from a run folder.
@@ -172,6 +173,21 @@ impl<'a> Csv<'a> {
                 format!("column `{name}`: {s:?} is not a finite number"),
             )),
         }
+    }
+
+    /// A number, or `None` for an empty cell (a quantity an estimator does
+    /// not have, such as the bounds of one without a covariance).
+    fn opt_f64_at(
+        &self,
+        line: usize,
+        f: &[&str],
+        c: usize,
+        name: &str,
+    ) -> Result<Option<f64>, RenderError> {
+        if f.get(c).copied().unwrap_or("").trim().is_empty() {
+            return Ok(None);
+        }
+        self.f64_at(line, f, c, name).map(Some)
     }
 
     fn usize_at(
@@ -360,7 +376,8 @@ pub fn parse_clearance(path: &Path, text: &str) -> Result<Clearance, RenderError
 }
 
 /// Parse `estimates.csv` (columns `sample,time,estimator,x,y,z,qw,qx,qy,qz,
-/// err_pos,err_rot_deg,sx3,sy3,sz3,srx3,sry3,srz3,nees`).
+/// err_pos,err_rot_deg,sx3,sy3,sz3,srx3,sry3,srz3,nees`; the bounds and NEES
+/// are empty for estimators without a covariance).
 pub fn parse_estimates(path: &Path, text: &str) -> Result<Vec<EstimateRow>, RenderError> {
     let csv = Csv::parse(path, text)?;
     let pn = ["x", "y", "z", "qw", "qx", "qy", "qz"].map(String::from);
@@ -376,10 +393,21 @@ pub fn parse_estimates(path: &Path, text: &str) -> Result<Vec<EstimateRow>, Rend
     let mut out = Vec::with_capacity(csv.rows.len());
     for (line, f) in &csv.rows {
         let line = *line;
-        let mut sigma3 = [0.0; 6];
-        for (k, s) in sigma3.iter_mut().enumerate() {
-            *s = csv.f64_at(line, f, sc[k], sn[k])?;
+        let mut cells = [None; 6];
+        for (k, s) in cells.iter_mut().enumerate() {
+            *s = csv.opt_f64_at(line, f, sc[k], sn[k])?;
         }
+        let sigma3 = match cells {
+            [Some(a), Some(b), Some(c), Some(d), Some(e), Some(g)] => Some([a, b, c, d, e, g]),
+            [None, None, None, None, None, None] => None,
+            _ => {
+                return Err(bad(
+                    path,
+                    line,
+                    "3σ columns sx3..srz3 must be all numbers or all empty",
+                ));
+            }
+        };
         let name = f[ce].trim();
         if name.is_empty() {
             return Err(bad(path, line, "empty estimator name"));
@@ -392,7 +420,7 @@ pub fn parse_estimates(path: &Path, text: &str) -> Result<Vec<EstimateRow>, Rend
             err_pos: csv.f64_at(line, f, cep, "err_pos")?,
             err_rot_deg: csv.f64_at(line, f, cer, "err_rot_deg")?,
             sigma3,
-            nees: csv.f64_at(line, f, cn, "nees")?,
+            nees: csv.opt_f64_at(line, f, cn, "nees")?,
         });
     }
     Ok(out)
@@ -485,5 +513,31 @@ impl RunData {
             .get(s)
             .filter(|r| r.sample == s)
             .or_else(|| self.traj.iter().find(|r| r.sample == s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "sample,time,estimator,x,y,z,qw,qx,qy,qz,err_pos,err_rot_deg,sx3,sy3,sz3,srx3,sry3,srz3,nees\n";
+
+    #[test]
+    fn estimates_without_a_covariance_have_no_bounds_and_half_bounds_are_bad() {
+        let p = Path::new("estimates.csv");
+        let text = format!(
+            "{HEAD}0,0,model_only,0,0,0.1,1,0,0,0,0.001,0.5,,,,,,,\n0,0,ekf,0,0,0.1,1,0,0,0,0.001,0.5,0.003,0.003,0.003,0.01,0.01,0.01,2.5\n"
+        );
+        let rows = parse_estimates(p, &text).unwrap();
+        assert_eq!(rows[0].sigma3, None);
+        assert_eq!(rows[0].nees, None);
+        assert_eq!(
+            rows[1].sigma3,
+            Some([0.003, 0.003, 0.003, 0.01, 0.01, 0.01])
+        );
+        assert_eq!(rows[1].nees, Some(2.5));
+        let half = format!("{HEAD}0,0,ekf,0,0,0.1,1,0,0,0,0.001,0.5,0.003,,,,,,\n");
+        let e = parse_estimates(p, &half).unwrap_err().to_string();
+        assert!(e.contains("all numbers or all empty"), "{e}");
     }
 }

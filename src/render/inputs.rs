@@ -1,5 +1,6 @@
 //! A copy of a run's inputs in its output folder (`inputs/scene.toml`,
-//! `inputs/robot.toml`, and the wall mesh of a mesh pipe), so that
+//! `inputs/robot.toml`, `inputs/imu.toml` when the scene has IMUs, and the
+//! wall mesh of a mesh pipe), so that
 //! `kresling render DIR` can redraw a run without the original files.
 
 use std::path::Path;
@@ -58,8 +59,17 @@ pub fn write_inputs(dir: &Path, scene: &Scene) -> Result<(), RenderError> {
     })?;
     let rp = inputs.join("robot.toml");
     write_atomic(&rp, &robot).map_err(io(&rp))?;
+    if let (Some(imu), Some(toml::Value::Table(it))) = (&scene.imu, table.get_mut("imu")) {
+        let bytes = std::fs::read(&imu.model_path).map_err(|source| RenderError::Read {
+            path: imu.model_path.clone(),
+            source,
+        })?;
+        let ip = inputs.join("imu.toml");
+        write_atomic(&ip, &bytes).map_err(io(&ip))?;
+        it.insert("model".into(), toml::Value::String("imu.toml".into()));
+    }
     let text = format!(
-        "# The scene as run, copied by `kresling run` from {}\n# (robot and mesh files point into this folder).\n{}",
+        "# The scene as run, copied by `kresling run` from {}\n# (robot, IMU and mesh files point into this folder).\n{}",
         scene.path.display(),
         toml::to_string(&table).map_err(|e| RenderError::Draw(format!("scene copy: {e}")))?
     );

@@ -1,0 +1,982 @@
+//! Error-state EKF on SE(3).
+//!
+//! Nominal state: the anchored disk's world pose `A` and the free disk's
+//! pose `X` in the anchored disk's frame (isometries, unit quaternions),
+//! plus vectors: AHRS orientation biases `b_d` and gyro biases `β_d` of
+//! both IMUs, the tendon-length walk `w` (slack, creep; one per tendon) and
+//! the calibration `θ` (per section `[δr, δs, δL]`, [`super::model`]).
+//! Error state (dimension 12 + 6 + 6 + 3N + 3N, the optional blocks
+//! present when enabled and fed): `[δA; δX; δb; δβ; δw; δθ]` with
+//! `A_true = A ⊕ δA`, `X_true = X ⊕ δX` ([`lie::retract`], rotation
+//! first). No Euler angles anywhere, so no singularity.
+//!
+//! * Propagation, each sample: `X` keeps no memory of the model's white
+//!   actuator noise. Without a gyro `X ← g(u_k + w; θ)` (so
+//!   `δX = J δw + J_θ δθ + J n`); with the free IMU's gyro the rotation
+//!   integrates it, `R ← R Exp(M_R(ω̃ − β) dt)`, and the position is the
+//!   model's ([`Eskf::transition`]). `A` is fixed (anchored), the biases
+//!   and the walk are random walks, `θ` is constant.
+//! * Updates, each sample: each IMU's AHRS orientation
+//!   `Log(R̃_d R̂_dᵀ) = b_d + R̂_d δφ_d + n` (world frame, absolute: both
+//!   disks); with a gyro, the PCC model as a measurement of the rotation,
+//!   `0 = Log(R(g(u + w; θ))ᵀ R_X) − J n`, and the anchored IMU's gyro reads
+//!   its bias (`ω̃ = β + n`, the disk is still).
+//! * Rebase at a switch: `A ← A·X`, `X ← X⁻¹`, and the error state maps
+//!   exactly by `δA' = J_l(X) δA + δX`, `δX' = J_inv(X) δX`
+//!   ([`lie::inverse_jac`]), keeping every correlation.
+//! * World estimates: anchored disk `A` (covariance `P_AA`); free disk
+//!   `A·X` with `[J_l(X) I] P_{AX,AX} [J_l(X) I]ᵀ`.
+//!
+//! `X` also carries a white model error (`model_sigma`: what the
+//! linearized PCC model cannot represent). Covariance updates are
+//! `P ← P − U S⁻¹ Uᵀ = P − W Wᵀ` (`U = P Hᵀ`, `H` kept as column blocks,
+//! `W = U L⁻ᵀ`), and predictions and rebases transform only the rows (and,
+//! by symmetry, columns) they touch, so `P` stays exactly symmetric. With
+//! `calibration_consider` (default) the
+//! calibration states are *consider* states (Schmidt–Kalman): their rows
+//! of `K` are zero, so they are never updated but their uncertainty and
+//! correlations are carried (the Joseph form with that gain leaves their
+//! block of `P` as it was); the calibration is observable only weakly
+//! (through products with the walk) and an EKF estimate of it is biased.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+
+use super::config::EskfConfig;
+use super::model::{Calib, Frames, TangentJac, calibrated, jacobians_into};
+use super::track::{Estimate, Inputs, Track};
+use crate::gait::End;
+use crate::kinematics::Tendons;
+use crate::lie;
+use crate::model::SectionModel;
+use crate::sensors::imu::{BIAS_TIME, ImuData, ImuSpec};
+
+/// Where each block of the error state lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// State dimension.
+    pub n: usize,
+    /// AHRS biases (bottom 3, top 3).
+    pub ahrs: Option<usize>,
+    /// Gyro biases (bottom 3, top 3).
+    pub gyro: Option<usize>,
+    /// Tendon walk (3N).
+    pub walk: Option<usize>,
+    /// Calibration (3N).
+    pub calib: Option<usize>,
+}
+
+impl Layout {
+    /// Build a layout for `sections` sections.
+    pub fn new(sections: usize, ahrs: bool, gyro: bool, walk: bool, calib: bool) -> Self {
+        let mut n = 12;
+        let mut take = |on: bool, w: usize| {
+            on.then(|| {
+                n += w;
+                n - w
+            })
+        };
+        let ahrs = take(ahrs, 6);
+        let gyro = take(gyro, 6);
+        let walk = take(walk, 3 * sections);
+        let calib = take(calib, 3 * sections);
+        Self {
+            n,
+            ahrs,
+            gyro,
+            walk,
+            calib,
+        }
+    }
+}
+
+/// What the ESKF assumes about its sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assumptions {
+    /// Actuator white noise σ (m).
+    pub noise: f64,
+    /// Actuator random walk (m/√s).
+    pub walk: f64,
+    /// Sample period (s).
+    pub dt: f64,
+}
+
+/// A column block of a measurement Jacobian: first column, block.
+pub type Block = (usize, DMatrix<f64>);
+
+/// A linearized measurement: innovation `ν = z − h(x̂)`, `H` (column
+/// blocks, `ν ≈ H δx + noise`) and the noise covariance `R`.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// Innovation.
+    pub nu: DVector<f64>,
+    /// Jacobian blocks.
+    pub h: Vec<Block>,
+    /// Noise covariance.
+    pub r: DMatrix<f64>,
+}
+
+fn to_dyn(m: &TangentJac) -> DMatrix<f64> {
+    DMatrix::from_iterator(6, m.ncols(), m.iter().copied())
+}
+
+fn to_dyn6(m: &Matrix6<f64>) -> DMatrix<f64> {
+    DMatrix::from_iterator(6, 6, m.iter().copied())
+}
+
+/// The error-state EKF.
+#[derive(Debug, Clone)]
+pub struct Eskf<'a> {
+    nominal: &'a [SectionModel],
+    secs: Vec<SectionModel>,
+    /// State layout.
+    pub layout: Layout,
+    /// Anchored disk's world pose.
+    pub anchor: Isometry3<f64>,
+    /// Free disk in the anchored disk's frame.
+    pub x: Isometry3<f64>,
+    /// Which disk is anchored.
+    pub anchored: End,
+    /// AHRS biases (world rotation vectors), bottom and top.
+    pub ahrs_bias: [Vector3<f64>; 2],
+    /// Gyro biases (IMU frames), bottom and top.
+    pub gyro_bias: [Vector3<f64>; 2],
+    /// Tendon walk estimate (m).
+    pub walk: Vec<Tendons>,
+    /// Calibration estimate.
+    pub calib: Vec<Calib>,
+    /// Error-state covariance.
+    pub p: DMatrix<f64>,
+    asm: Assumptions,
+    consider: bool,
+    last_gyro: bool,
+    model_var: [f64; 2],
+    imu: Option<ImuSpec>,
+    jt: TangentJac,
+    jp: TangentJac,
+    tmp: Vec<Tendons>,
+    frames: Frames,
+}
+
+const FLOOR: f64 = 1e-14;
+
+impl<'a> Eskf<'a> {
+    /// Start with the bottom/top anchored at `anchor` and lengths `u0`.
+    /// `imu`: the IMU spec when readings will be given (which blocks exist
+    /// follows `cfg` and the IMU kind).
+    pub fn new(
+        nominal: &'a [SectionModel],
+        cfg: &EskfConfig,
+        asm: Assumptions,
+        imu: Option<&ImuSpec>,
+        anchored: End,
+        u0: &[Tendons],
+        anchor: Isometry3<f64>,
+    ) -> Self {
+        let ns = nominal.len();
+        let ahrs = imu.is_some_and(|s| s.kind.orientation()) && cfg.use_orientation;
+        let gyro = imu.is_some_and(|s| s.kind.raw()) && cfg.use_gyro;
+        let layout = Layout::new(
+            ns,
+            ahrs,
+            gyro,
+            cfg.walk_states && asm.walk > 0.0,
+            cfg.calibration.is_some(),
+        );
+        let mut e = Self {
+            nominal,
+            secs: nominal.to_vec(),
+            layout,
+            anchor,
+            x: Isometry3::identity(),
+            anchored,
+            ahrs_bias: [Vector3::zeros(); 2],
+            gyro_bias: [Vector3::zeros(); 2],
+            walk: vec![[0.0; 3]; ns],
+            calib: vec![[0.0; 3]; ns],
+            p: DMatrix::zeros(layout.n, layout.n),
+            asm,
+            consider: cfg.calibration_consider,
+            last_gyro: false,
+            model_var: [
+                cfg.model_sigma[0].powi(2) + FLOOR * 1e-2,
+                cfg.model_sigma[1].powi(2) + FLOOR * 1e-2,
+            ],
+            imu: imu.cloned(),
+            jt: TangentJac::zeros(3 * ns),
+            jp: TangentJac::zeros(3 * ns),
+            tmp: Vec::with_capacity(ns),
+            frames: Vec::with_capacity(ns),
+        };
+        let n2 = asm.noise * asm.noise;
+        let with_p = layout.calib.is_some();
+        let g = e.model(u0, with_p);
+        e.x = g;
+        // δX = J n + J_θ δθ at the start (the walk starts at zero)
+        let jt = DMatrix::from_iterator(6, 3 * ns, e.jt.iter().copied());
+        e.p.view_mut((6, 6), (6, 6))
+            .copy_from(&(&jt * jt.transpose() * n2));
+        for i in 0..6 {
+            e.p[(6 + i, 6 + i)] += e.model_var[i / 3];
+        }
+        if let (Some(c), Some(sig)) = (layout.calib, cfg.calibration) {
+            // per-section σ² on the diagonal, the common part's σ² between sections
+            let com = cfg.calibration_common;
+            let mut s = DMatrix::zeros(3 * ns, 3 * ns);
+            for k in 0..ns {
+                for j in 0..ns {
+                    for i in 0..3 {
+                        s[(3 * k + i, 3 * j + i)] =
+                            com[i] * com[i] + if k == j { sig[i] * sig[i] } else { 0.0 };
+                    }
+                }
+            }
+            let jp = DMatrix::from_iterator(6, 3 * ns, e.jp.iter().copied());
+            let pxt = &jp * &s;
+            let pxx = &pxt * jp.transpose();
+            let cur = e.p.view((6, 6), (6, 6)).clone_owned();
+            e.p.view_mut((6, 6), (6, 6)).copy_from(&(cur + pxx));
+            e.p.view_mut((6, c), (6, 3 * ns)).copy_from(&pxt);
+            e.p.view_mut((c, 6), (3 * ns, 6))
+                .copy_from(&pxt.transpose());
+            e.p.view_mut((c, c), (3 * ns, 3 * ns)).copy_from(&s);
+        }
+        if let (Some(b), Some(s)) = (layout.ahrs, imu) {
+            for d in 0..2 {
+                for i in 0..3 {
+                    e.p[(b + 3 * d + i, b + 3 * d + i)] = s.model.ahrs.bias[i].powi(2);
+                }
+            }
+        }
+        if let (Some(b), Some(s)) = (layout.gyro, imu) {
+            for i in 0..6 {
+                e.p[(b + i, b + i)] = s.model.gyro.bias_initial.powi(2);
+            }
+        }
+        for i in 0..layout.n {
+            e.p[(i, i)] += FLOOR;
+        }
+        e.p = (&e.p + e.p.transpose()) * 0.5;
+        e
+    }
+
+    /// `g(u + w; θ)` with its Jacobians in `self.jt` (and `self.jp`).
+    fn model(&mut self, u: &[Tendons], with_params: bool) -> Isometry3<f64> {
+        self.tmp.clear();
+        self.tmp.extend(
+            u.iter()
+                .zip(&self.walk)
+                .map(|(a, w)| [a[0] + w[0], a[1] + w[1], a[2] + w[2]]),
+        );
+        calibrated(self.nominal, &self.calib, &mut self.secs);
+        let jp = with_params.then_some(&mut self.jp);
+        jacobians_into(
+            &self.secs,
+            self.anchored,
+            &self.tmp,
+            &self.calib,
+            &mut self.jt,
+            jp,
+            &mut self.frames,
+        )
+    }
+
+    fn free_disk(&self) -> usize {
+        match self.anchored {
+            End::Bottom => 1,
+            End::Top => 0,
+        }
+    }
+
+    /// Move the nominal `X` to the lengths `u` and return the rows of `Φ`
+    /// for `δX` (6 × n; every other row of `Φ` is the identity's) and the
+    /// tendon Jacobian of `X`'s model part (6 × 3N, rows `[φ; ρ]` of `δX`).
+    ///
+    /// `X` keeps no memory of the model's white actuator noise (carrying
+    /// it from sample to sample, as `X ← X·g(u_{k−1})⁻¹g(u_k)` would, makes
+    /// the filter read the noise's increments `n_k − n_{k−1}` as
+    /// independent and grows spurious confidence in the walk):
+    ///
+    /// * without a gyro, `X ← g(u_k + w; θ)`, `δX = J δw + J_θ δθ + J n`;
+    /// * with the free IMU's gyro `ω̃`, the rotation integrates it,
+    ///   `R ← R Exp(M_R(ω̃ − β) dt)` (`δφ ← Exp(−ω dt) δφ − J_r(ω dt) M_R dt δβ`),
+    ///   and the position is the model's, `p ← p(g(u_k + w; θ))`
+    ///   (`δρ = R̂ᵀR_g (J_ρ δw + J_θρ δθ + J_ρ n)`).
+    pub fn transition(
+        &mut self,
+        u: &[Tendons],
+        gyro: Option<Vector3<f64>>,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let dt = self.asm.dt;
+        let n = self.layout.n;
+        let with_p = self.layout.calib.is_some();
+        let g = self.model(u, with_p);
+        let mut jt = to_dyn(&self.jt);
+        let mut jp = with_p.then(|| to_dyn(&self.jp));
+        let fd = self.free_disk();
+        let mut phi = DMatrix::zeros(6, n);
+        let gyro = match (self.layout.gyro, gyro, &self.imu) {
+            (Some(b), Some(w), Some(s)) => Some((b, w, s.mount(fd).rotation)),
+            _ => None,
+        };
+        self.last_gyro = gyro.is_some();
+        match gyro {
+            None => self.x = g,
+            Some((b, w, m)) => {
+                let mr = m.to_rotation_matrix().into_inner();
+                let omega = mr * (w - self.gyro_bias[fd]) * dt;
+                let e = lie::exp_so3(&omega);
+                let rot = self.x.rotation * e;
+                let et = e.inverse().to_rotation_matrix().into_inner();
+                phi.view_mut((0, 6), (3, 3))
+                    .copy_from(&DMatrix::from_iterator(3, 3, et.iter().copied()));
+                let d = -lie::jr_so3(&omega) * mr * dt;
+                phi.view_mut((0, b + 3 * fd), (3, 3))
+                    .copy_from(&DMatrix::from_iterator(3, 3, d.iter().copied()));
+                // the model's position, seen from the gyro's rotation
+                let c = (rot.inverse() * g.rotation)
+                    .to_rotation_matrix()
+                    .into_inner();
+                let c = DMatrix::from_iterator(3, 3, c.iter().copied());
+                let fix = |j: &mut DMatrix<f64>| {
+                    let pos = &c * j.rows(3, 3);
+                    j.rows_mut(3, 3).copy_from(&pos);
+                    j.rows_mut(0, 3).fill(0.0);
+                };
+                fix(&mut jt);
+                if let Some(jp) = jp.as_mut() {
+                    fix(jp);
+                }
+                self.x = Isometry3::from_parts(g.translation, rot);
+            }
+        }
+        if let Some(w) = self.layout.walk {
+            phi.view_mut((0, w), (6, jt.ncols())).copy_from(&jt);
+        }
+        if let (Some(c), Some(jp)) = (self.layout.calib, &jp) {
+            phi.view_mut((0, c), (6, jp.ncols())).copy_from(jp);
+        }
+        (phi, jt)
+    }
+
+    /// Propagate to the commanded lengths `u`; `gyro`: the free IMU's gyro
+    /// reading at this sample (used when the gyro blocks exist).
+    /// `P ← Φ P Φᵀ + Q`, `Q`: the white actuator noise `J σ_n² Jᵀ` and the
+    /// white model error (`model_sigma`) on `X`
+    /// (plus the walk `J σ_w² dt Jᵀ` when it is not a state), the walk's
+    /// step `ν` jointly on `w` and `X` (`δw += ν`, `δX += J ν`), the gyro's
+    /// angle random walk, and the biases' random walks.
+    pub fn predict(&mut self, u: &[Tendons], gyro: Option<Vector3<f64>>) {
+        let dt = self.asm.dt;
+        let (phi, jt) = self.transition(u, gyro);
+        let used_gyro = self.last_gyro;
+        // P ← Φ P Φᵀ, Φ = I but for the rows of X
+        self.transform_rows(6, &phi);
+        let q = if self.layout.walk.is_some() {
+            self.asm.noise.powi(2)
+        } else {
+            self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
+        };
+        let mut qx = &jt * jt.transpose() * q;
+        qx = (&qx + qx.transpose()) * 0.5;
+        if let (true, Some(s)) = (used_gyro, &self.imu) {
+            let a = s.model.gyro.noise_density.powi(2) * dt;
+            for i in 0..3 {
+                qx[(i, i)] += a;
+            }
+        }
+        for i in 0..6 {
+            qx[(i, i)] += self.model_var[i / 3];
+        }
+        let mut px = self.p.view_mut((6, 6), (6, 6));
+        px += qx;
+        if let Some(w) = self.layout.walk {
+            let a = self.asm.walk.powi(2) * dt;
+            let m = self.walk.len() * 3;
+            let jq = &jt * a;
+            let xx = &jq * jt.transpose();
+            let xx = (&xx + xx.transpose()) * 0.5;
+            let mut px = self.p.view_mut((6, 6), (6, 6));
+            px += &xx;
+            let mut pxw = self.p.view_mut((6, w), (6, m));
+            pxw += &jq;
+            let mut pwx = self.p.view_mut((w, 6), (m, 6));
+            pwx += jq.transpose();
+            for i in 0..m {
+                self.p[(w + i, w + i)] += a;
+            }
+        }
+        if let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) {
+            for d in 0..2 {
+                for i in 0..3 {
+                    self.p[(b + 3 * d + i, b + 3 * d + i)] += s.model.ahrs.drift[i].powi(2) * dt;
+                }
+            }
+        }
+        if let (Some(b), Some(s)) = (self.layout.gyro, &self.imu) {
+            let a = s.model.gyro.bias_instability.powi(2) / BIAS_TIME * dt;
+            for i in 0..6 {
+                self.p[(b + i, b + i)] += a;
+            }
+        }
+    }
+
+    /// `P ← Φ P Φᵀ` for `Φ` the identity but for `k` rows from `o`, given
+    /// as `phi` (k × n): `R = Φ_o P` replaces those rows and (by symmetry)
+    /// columns, and the `k × k` block becomes `R Φ_oᵀ`, symmetrized. `P`
+    /// stays exactly symmetric.
+    fn transform_rows(&mut self, o: usize, phi: &DMatrix<f64>) {
+        let k = phi.nrows();
+        let r = phi * &self.p;
+        let blk = &r * phi.transpose();
+        let blk = (&blk + blk.transpose()) * 0.5;
+        self.p.rows_mut(o, k).copy_from(&r);
+        self.p.columns_mut(o, k).copy_from(&r.transpose());
+        self.p.view_mut((o, o), (k, k)).copy_from(&blk);
+    }
+
+    /// A generic update: innovation, `H` as column blocks, noise.
+    ///
+    /// `U = P Hᵀ`, `S = H U + R`, `K = U S⁻¹` with the consider rows set to
+    /// zero (Schmidt); the Joseph form with that gain reduces to
+    /// `P ← P − U S⁻¹ Uᵀ = P − W Wᵀ` (`W = U L⁻ᵀ`, `S = L Lᵀ`) everywhere
+    /// but the consider block, which keeps its value.
+    pub fn update(&mut self, m: &Measurement) -> bool {
+        let n = self.layout.n;
+        let k_dim = m.nu.len();
+        let mut u = DMatrix::zeros(n, k_dim);
+        for (c, b) in &m.h {
+            u.gemm(1.0, &self.p.columns(*c, b.ncols()), &b.transpose(), 1.0);
+        }
+        let mut s = m.r.clone();
+        for (c, b) in &m.h {
+            s.gemm(1.0, b, &u.rows(*c, b.ncols()), 1.0);
+        }
+        let s = (&s + s.transpose()) * 0.5;
+        let Some(chol) = s.cholesky() else {
+            return false;
+        };
+        // S = L Lᵀ, W = U L⁻ᵀ: U S⁻¹ Uᵀ = W Wᵀ and K ν = W L⁻¹ ν
+        let Some(li) = chol.l().try_inverse() else {
+            return false;
+        };
+        let w = &u * li.transpose();
+        let mut dx = &w * (&li * &m.nu);
+        // P −= W Wᵀ, column by column; entry (i, j) and (j, i) are the same
+        // products summed in the same order, so P stays exactly symmetric
+        for j in 0..n {
+            let mut pj = self.p.column_mut(j);
+            for r in 0..k_dim {
+                pj.axpy(-w[(j, r)], &w.column(r), 1.0);
+            }
+        }
+        if let (Some(c), true) = (self.layout.calib, self.consider) {
+            let cw = 3 * self.calib.len();
+            dx.rows_mut(c, cw).fill(0.0);
+            for j in c..c + cw {
+                let mut pj = self.p.column_mut(j);
+                let mut pj = pj.rows_mut(c, cw);
+                for r in 0..k_dim {
+                    pj.axpy(w[(j, r)], &w.column(r).rows(c, cw), 1.0);
+                }
+            }
+        }
+        self.inject(&dx);
+        true
+    }
+
+    /// Add a correction to the nominal state.
+    pub fn inject(&mut self, dx: &DVector<f64>) {
+        let v6 = |o: usize| Vector6::from_fn(|i, _| dx[o + i]);
+        self.anchor = lie::retract(&self.anchor, &v6(0));
+        self.x = lie::retract(&self.x, &v6(6));
+        if let Some(b) = self.layout.ahrs {
+            for d in 0..2 {
+                self.ahrs_bias[d] += Vector3::from_fn(|i, _| dx[b + 3 * d + i]);
+            }
+        }
+        if let Some(b) = self.layout.gyro {
+            for d in 0..2 {
+                self.gyro_bias[d] += Vector3::from_fn(|i, _| dx[b + 3 * d + i]);
+            }
+        }
+        if let Some(w) = self.layout.walk {
+            for (k, t) in self.walk.iter_mut().enumerate() {
+                for i in 0..3 {
+                    t[i] += dx[w + 3 * k + i];
+                }
+            }
+        }
+        if let Some(c) = self.layout.calib {
+            for (k, t) in self.calib.iter_mut().enumerate() {
+                for i in 0..3 {
+                    t[i] += dx[c + 3 * k + i];
+                }
+            }
+        }
+    }
+
+    /// The PCC model as a measurement of `X`'s rotation at the commanded
+    /// lengths `u` (when a gyro carries the rotation; otherwise `X` is the
+    /// model's and this adds nothing): `ν = −Log(R_gᵀ R_X)`,
+    /// `H = [D_b on δX, D_a J on δw, D_a J_θ on δθ]` (rotation rows of
+    /// [`lie::local_jacobians`]), `R = D_a J σ_n² Jᵀ D_aᵀ`.
+    pub fn model_measurement(&mut self, u: &[Tendons]) -> Measurement {
+        let with_p = self.layout.calib.is_some();
+        let g = self.model(u, with_p);
+        let (da, db) = lie::local_jacobians(&g, &self.x);
+        let res = lie::local(&g, &self.x);
+        let nu = DVector::from_iterator(3, (-res).iter().take(3).copied());
+        let da = to_dyn6(&da);
+        let daj = (&da * to_dyn(&self.jt)).rows(0, 3).clone_owned();
+        let mut h: Vec<Block> = vec![(6, to_dyn6(&db).rows(0, 3).clone_owned())];
+        if let Some(w) = self.layout.walk {
+            h.push((w, daj.clone()));
+        }
+        if let Some(c) = self.layout.calib {
+            h.push((c, (&da * to_dyn(&self.jp)).rows(0, 3).clone_owned()));
+        }
+        let mut r = &daj * daj.transpose() * self.asm.noise.powi(2);
+        for i in 0..3 {
+            r[(i, i)] += FLOOR;
+        }
+        Measurement { nu, h, r }
+    }
+
+    /// The PCC model as a measurement (see [`Self::model_measurement`]);
+    /// skipped unless the gyro carried `X` in the last prediction.
+    pub fn update_model(&mut self, u: &[Tendons]) -> bool {
+        if !self.last_gyro {
+            return false;
+        }
+        let m = self.model_measurement(u);
+        self.update(&m)
+    }
+
+    /// World orientation estimate of disk `d` (0 bottom, 1 top).
+    fn disk_rotation(&self, d: usize) -> UnitQuaternion<f64> {
+        if d == self.free_disk() {
+            self.anchor.rotation * self.x.rotation
+        } else {
+            self.anchor.rotation
+        }
+    }
+
+    /// An AHRS orientation `q` of disk `d` (disk frame, world):
+    /// `ν = Log(q R̂_dᵀ) − b_d`, `H = [J R̂_A on δφ_A, J R̂_d on δφ_X (free disk),
+    /// I on δb_d]` with `J = J_r⁻¹(Log(q R̂_dᵀ))`.
+    pub fn ahrs_measurement(&self, d: usize, q: &UnitQuaternion<f64>) -> Option<Measurement> {
+        let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) else {
+            return None;
+        };
+        let noise = s.model.ahrs.noise;
+        let rd = self.disk_rotation(d);
+        let r0 = lie::log_so3(&(q * rd.inverse()));
+        let res = r0 - self.ahrs_bias[d];
+        let nu = DVector::from_iterator(3, res.iter().copied());
+        let ji = lie::jr_inv_so3(&r0);
+        let ra = ji * self.anchor.rotation.to_rotation_matrix().into_inner();
+        let rdm = ji * rd.to_rotation_matrix().into_inner();
+        let m3 = |m: Matrix3<f64>| DMatrix::from_iterator(3, 3, m.iter().copied());
+        let mut h: Vec<Block> = vec![(0, m3(ra)), (b + 3 * d, m3(Matrix3::identity()))];
+        if d == self.free_disk() {
+            h.push((6, m3(rdm)));
+        }
+        let r = DMatrix::from_diagonal(&DVector::from_iterator(
+            3,
+            noise.iter().map(|x| x * x + FLOOR),
+        ));
+        Some(Measurement { nu, h, r })
+    }
+
+    /// An AHRS orientation of disk `d` (see [`Self::ahrs_measurement`]).
+    pub fn update_ahrs(&mut self, d: usize, q: &UnitQuaternion<f64>) -> bool {
+        match self.ahrs_measurement(d, q) {
+            Some(m) => self.update(&m),
+            None => false,
+        }
+    }
+
+    /// The anchored IMU's gyro reads its bias: `ω̃ = β + n`.
+    pub fn update_zupt(&mut self, w: &Vector3<f64>) -> bool {
+        let (Some(b), Some(s)) = (self.layout.gyro, &self.imu) else {
+            return false;
+        };
+        let d = 1 - self.free_disk();
+        let res = w - self.gyro_bias[d];
+        let nu = DVector::from_iterator(3, res.iter().copied());
+        let sg = s.model.gyro.noise_density.powi(2) / self.asm.dt + FLOOR;
+        let h: Vec<Block> = vec![(b + 3 * d, DMatrix::identity(3, 3))];
+        let r = DMatrix::identity(3, 3) * sg;
+        self.update(&Measurement { nu, h, r })
+    }
+
+    /// The mode switch: `A ← A·X`, `X ← X⁻¹`, `P ← G P Gᵀ`.
+    pub fn rebase(&mut self) {
+        let g = rebase_jacobian(&self.x);
+        let n = self.layout.n;
+        let mut rows = DMatrix::zeros(12, n);
+        rows.view_mut((0, 0), (12, 12))
+            .copy_from(&DMatrix::from_iterator(12, 12, g.iter().copied()));
+        self.transform_rows(0, &rows);
+        self.anchor *= self.x;
+        self.x = self.x.inverse();
+        self.anchored = self.anchored.other();
+    }
+
+    /// World estimates of the anchored and the free disk.
+    pub fn world(&self) -> (Estimate, Estimate) {
+        let paa = Matrix6::from_fn(|i, j| 0.5 * (self.p[(i, j)] + self.p[(j, i)]));
+        let mut b = nalgebra::SMatrix::<f64, 6, 12>::zeros();
+        b.fixed_view_mut::<6, 6>(0, 0)
+            .copy_from(&lie::compose_jac_left(&self.x));
+        b.fixed_view_mut::<6, 6>(0, 6)
+            .copy_from(&Matrix6::identity());
+        let pax = nalgebra::SMatrix::<f64, 12, 12>::from_fn(|i, j| self.p[(i, j)]);
+        let pf = b * pax * b.transpose();
+        let pf = 0.5 * (pf + pf.transpose());
+        (
+            Estimate {
+                pose: self.anchor,
+                cov: Some(paa),
+            },
+            Estimate {
+                pose: self.anchor * self.x,
+                cov: Some(pf),
+            },
+        )
+    }
+}
+
+/// The 12 × 12 Jacobian of the rebase on `[δA; δX]`:
+/// `[[J_l(X), I], [0, J_inv(X)]]`.
+pub fn rebase_jacobian(x: &Isometry3<f64>) -> nalgebra::SMatrix<f64, 12, 12> {
+    let mut g = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    g.fixed_view_mut::<6, 6>(0, 0)
+        .copy_from(&lie::compose_jac_left(x));
+    g.fixed_view_mut::<6, 6>(0, 6)
+        .copy_from(&Matrix6::identity());
+    g.fixed_view_mut::<6, 6>(6, 6)
+        .copy_from(&lie::inverse_jac(x));
+    g
+}
+
+/// Run the ESKF over a run (IMU optional).
+pub fn run(
+    sections: &[SectionModel],
+    inputs: &Inputs,
+    imu: Option<(&ImuSpec, &ImuData)>,
+    asm: Assumptions,
+    cfg: &EskfConfig,
+) -> Track {
+    let mut track = Track::new("eskf", inputs.steps.len());
+    let Some(first) = inputs.steps.first() else {
+        return track;
+    };
+    let mut f = Eskf::new(
+        sections,
+        cfg,
+        asm,
+        imu.map(|i| i.0),
+        first.anchored,
+        &first.commanded,
+        inputs.initial,
+    );
+    for (k, step) in inputs.steps.iter().enumerate() {
+        let reading = |d: usize| imu.and_then(|(_, data)| data.disk(d).get(k).copied());
+        if k > 0 {
+            if step.anchored != f.anchored {
+                f.rebase();
+            }
+            let gyro = reading(f.free_disk()).and_then(|r| r.gyro());
+            if f.layout.gyro.is_some() && gyro.is_none() {
+                track.skipped += 1;
+            }
+            f.predict(&step.commanded, gyro);
+        }
+        f.update_model(&step.commanded);
+        if let Some((spec, _)) = imu {
+            if f.layout.ahrs.is_some() {
+                for d in 0..2 {
+                    match reading(d).and_then(|r| r.orientation()) {
+                        Some(q) => {
+                            let q = super::baseline::disk_orientation(&q, spec.mount(d));
+                            f.update_ahrs(d, &q);
+                        }
+                        None => track.skipped += 1,
+                    }
+                }
+            }
+            if f.layout.gyro.is_some() {
+                let a = 1 - f.free_disk();
+                match reading(a).and_then(|r| r.gyro()) {
+                    Some(w) => {
+                        f.update_zupt(&w);
+                    }
+                    None => track.skipped += 1,
+                }
+            }
+        }
+        let (ea, ef) = f.world();
+        track.push(f.anchored, ea, ef);
+    }
+    track
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RobotModel;
+    use crate::sensors::imu::{ImuKind, ImuModel};
+    use std::path::Path;
+
+    fn filter<'a>(m: &'a RobotModel, spec: &ImuSpec, anchored: End) -> Eskf<'a> {
+        let cfg = EskfConfig {
+            walk_states: true,
+            calibration: Some([0.03, 0.02, 0.001]),
+            calibration_common: [0.0; 3],
+            calibration_consider: true,
+            model_sigma: [1e-4, 1e-5],
+            use_gyro: true,
+            use_orientation: true,
+        };
+        let asm = Assumptions {
+            noise: 5e-6,
+            walk: 2e-5,
+            dt: 0.05,
+        };
+        let u = vec![
+            [0.050, 0.055, 0.052],
+            [0.045, 0.041, 0.047],
+            [0.060, 0.058, 0.052],
+        ];
+        let mut f = Eskf::new(
+            &m.sections,
+            &cfg,
+            asm,
+            Some(spec),
+            anchored,
+            &u,
+            Isometry3::identity(),
+        );
+        // a generic nominal state
+        f.anchor = Isometry3::new(Vector3::new(0.01, -0.02, 0.3), Vector3::new(0.1, -0.2, 0.3));
+        f.walk = vec![[1e-4, -2e-4, 5e-5], [3e-5, 0.0, -1e-4], [-6e-5, 2e-4, 1e-4]];
+        f.calib = vec![[0.02, -0.01, 5e-4], [-0.01, 0.02, 0.0], [0.03, 0.0, -5e-4]];
+        f.gyro_bias = [
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(-1e-3, 0.0, 2e-3),
+        ];
+        f.ahrs_bias = [
+            Vector3::new(2e-3, 1e-3, -3e-3),
+            Vector3::new(0.0, -1e-3, 4e-3),
+        ];
+        let g = f.model(&u, true);
+        f.x = lie::retract(&g, &Vector6::new(0.01, -0.02, 0.005, 1e-3, -2e-3, 5e-4));
+        f
+    }
+
+    fn setup() -> (RobotModel, ImuSpec) {
+        let m = RobotModel::load(Path::new("models/kresling-3.toml")).unwrap();
+        let imu = ImuModel::load(Path::new("models/imu/bmi088.toml")).unwrap();
+        let mut spec = ImuSpec::new(imu, ImuKind::Both);
+        spec.top = Isometry3::new(Vector3::new(0.0, 0.0, 0.002), Vector3::new(0.0, 0.0, 0.7));
+        (m, spec)
+    }
+
+    fn unit(n: usize, i: usize, h: f64) -> DVector<f64> {
+        let mut v = DVector::zeros(n);
+        v[i] = h;
+        v
+    }
+
+    #[test]
+    fn transition_matches_central_differences() {
+        let (m, spec) = setup();
+        for (end, gyro) in [
+            (End::Bottom, None),
+            (End::Top, None),
+            (End::Bottom, Some(Vector3::new(0.2, -0.1, 0.05))),
+        ] {
+            let f0 = filter(&m, &spec, end);
+            let u = vec![
+                [0.051, 0.054, 0.053],
+                [0.046, 0.040, 0.047],
+                [0.059, 0.059, 0.051],
+            ];
+            let mut a = f0.clone();
+            let (phi, _) = a.transition(&u, gyro);
+            let n = f0.layout.n;
+            let h = 1e-6;
+            for i in 0..n {
+                let mut p = f0.clone();
+                p.inject(&unit(n, i, h));
+                p.transition(&u, gyro);
+                let mut q = f0.clone();
+                q.inject(&unit(n, i, -h));
+                q.transition(&u, gyro);
+                let d = (lie::local(&a.x, &p.x) - lie::local(&a.x, &q.x)) / (2.0 * h);
+                for r in 0..6 {
+                    assert!(
+                        (d[r] - phi[(r, i)]).abs() < 1e-5 * (1.0 + phi[(r, i)].abs()),
+                        "{end:?} gyro {} column {i} row {r}: {} vs {}",
+                        gyro.is_some(),
+                        d[r],
+                        phi[(r, i)]
+                    );
+                }
+            }
+        }
+    }
+
+    fn dense(m: &Measurement, n: usize) -> DMatrix<f64> {
+        let mut h = DMatrix::zeros(m.nu.len(), n);
+        for (c, b) in &m.h {
+            let mut v = h.view_mut((0, *c), (b.nrows(), b.ncols()));
+            v += b;
+        }
+        h
+    }
+
+    #[test]
+    fn measurements_match_central_differences() {
+        let (m, spec) = setup();
+        let u = vec![
+            [0.050, 0.055, 0.052],
+            [0.045, 0.041, 0.047],
+            [0.060, 0.058, 0.052],
+        ];
+        for end in [End::Bottom, End::Top] {
+            let f0 = filter(&m, &spec, end);
+            let n = f0.layout.n;
+            let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.35));
+            type Meas<'b> = Box<dyn Fn(&mut Eskf<'b>) -> Measurement + 'b>;
+            let cases: Vec<(&str, Meas)> = vec![
+                ("model", {
+                    let u = u.clone();
+                    Box::new(move |f: &mut Eskf| f.model_measurement(&u))
+                }),
+                (
+                    "ahrs bottom",
+                    Box::new(move |f: &mut Eskf| f.ahrs_measurement(0, &q).unwrap()),
+                ),
+                (
+                    "ahrs top",
+                    Box::new(move |f: &mut Eskf| f.ahrs_measurement(1, &q).unwrap()),
+                ),
+            ];
+            for (name, meas) in &cases {
+                let mut a = f0.clone();
+                let m0 = meas(&mut a);
+                let hm = dense(&m0, n);
+                let h = 1e-6;
+                for i in 0..n {
+                    let mut p = f0.clone();
+                    p.inject(&unit(n, i, h));
+                    let mut q = f0.clone();
+                    q.inject(&unit(n, i, -h));
+                    // ν(x ⊕ δ) ≈ ν(x) − H δ
+                    let d = -(meas(&mut p).nu - meas(&mut q).nu) / (2.0 * h);
+                    for r in 0..d.len() {
+                        assert!(
+                            (d[r] - hm[(r, i)]).abs() < 1e-5 * (1.0 + hm[(r, i)].abs()),
+                            "{name} {end:?} column {i} row {r}: {} vs {}",
+                            d[r],
+                            hm[(r, i)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rebase_then_inverse_rebase_is_the_identity() {
+        let (m, spec) = setup();
+        let mut f = filter(&m, &spec, End::Bottom);
+        // a full, generic covariance
+        let n = f.layout.n;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 * 1e-4 + if i == j { 1e-3 } else { 0.0 }
+        });
+        f.p = &a * a.transpose();
+        let (x0, a0, p0) = (f.x, f.anchor, f.p.clone());
+        f.rebase();
+        assert!(
+            (f.p.clone() - &p0).amax() > 1e-9,
+            "the rebase changes the covariance"
+        );
+        f.rebase();
+        assert!(lie::local(&x0, &f.x).amax() < 1e-12);
+        assert!(lie::local(&a0, &f.anchor).amax() < 1e-12);
+        assert!(
+            (f.p.clone() - p0).amax() < 1e-15,
+            "{}",
+            (f.p.clone() - &f.p).amax()
+        );
+        assert_eq!(f.anchored, End::Bottom);
+    }
+
+    #[test]
+    fn covariance_stays_symmetric_positive_definite() {
+        let (m, spec) = setup();
+        let mut f = filter(&m, &spec, End::Bottom);
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(1e-3, -2e-3, 5e-4));
+        for k in 0..20_000usize {
+            let t = k as f64 * 0.05;
+            let u: Vec<Tendons> = (0..3)
+                .map(|s| {
+                    let mut l = [0.0; 3];
+                    for (i, x) in l.iter_mut().enumerate() {
+                        *x = 0.045
+                            + 0.01 * (0.3 * t * (1.0 + 0.2 * s as f64) + 2.1 * i as f64).sin();
+                    }
+                    l
+                })
+                .collect();
+            if k % 100 == 99 {
+                f.rebase();
+            }
+            let gyro = (k % 2 == 0).then_some(Vector3::new(1e-3, 0.0, -2e-3));
+            f.predict(&u, gyro);
+            f.update_model(&u);
+            f.update_ahrs(0, &q);
+            f.update_ahrs(1, &q);
+            f.update_zupt(&Vector3::new(0.0, 1e-3, 0.0));
+            if k % 500 == 0 {
+                let p = f.p.clone();
+                assert!((&p - p.transpose()).amax() == 0.0, "step {k}");
+                assert!(p.cholesky().is_some(), "step {k}: not positive definite");
+                let (a, b) = f.world();
+                assert!(a.cov.unwrap().cholesky().is_some() && b.cov.unwrap().cholesky().is_some());
+            }
+        }
+    }
+
+    #[test]
+    fn rebase_jacobian_matches_central_differences() {
+        let a = Isometry3::new(Vector3::new(0.01, -0.02, 0.3), Vector3::new(0.1, -0.2, 0.3));
+        let x = Isometry3::new(Vector3::new(0.02, 0.01, 0.15), Vector3::new(-0.3, 0.2, 0.1));
+        let g = rebase_jacobian(&x);
+        let h = 1e-6;
+        for i in 0..12 {
+            let mut e = Vector6::zeros();
+            e[i % 6] = h;
+            let f = |s: f64| {
+                let (aa, xx) = if i < 6 {
+                    (lie::retract(&a, &(e * s)), x)
+                } else {
+                    (a, lie::retract(&x, &(e * s)))
+                };
+                (aa * xx, xx.inverse())
+            };
+            let (ap, xp) = f(1.0);
+            let (am, xm) = f(-1.0);
+            let da = (lie::local(&(a * x), &ap) - lie::local(&(a * x), &am)) / (2.0 * h);
+            let dx = (lie::local(&x.inverse(), &xp) - lie::local(&x.inverse(), &xm)) / (2.0 * h);
+            for r in 0..6 {
+                assert!((da[r] - g[(r, i)]).abs() < 1e-7);
+                assert!((dx[r] - g[(6 + r, i)]).abs() < 1e-7);
+            }
+        }
+    }
+}
