@@ -17,6 +17,7 @@
 
 pub mod body;
 pub mod contact;
+pub mod estimation;
 pub mod gait;
 pub mod input;
 pub mod kinematics;

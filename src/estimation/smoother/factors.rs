@@ -1,0 +1,613 @@
+//! Factors: residuals and their analytic Jacobians.
+//!
+//! Every residual is written so that it equals GTSAM's for the same factor
+//! (GTSAM 4.x with `Pose3` in its default Expmap chart), hence the same
+//! cost function and the same optimum. Jacobians are with respect to the
+//! product retraction `T ⊕ ξ = (R Exp φ, p + R ρ)` used by the solver;
+//! its differential at `ξ = 0` equals that of GTSAM's `T · Exp(ξ)`
+//! (`T Exp(ξ) = (R Exp φ, p + R J_l(φ) ρ)` differs only in `φ·ρ`, second
+//! order), so the Jacobians, the Gauss–Newton information matrix and the
+//! marginal covariances are the same in both charts too.
+//!
+//! | factor | keys | residual `r` | GTSAM |
+//! |---|---|---|---|
+//! | pose prior | `X` | `Log(Z⁻¹ X)` (6) | `PriorFactorPose3` |
+//! | PCC coupling | `B(i), T(i)` | `Log(Z⁻¹ B⁻¹ T)`, `Z = FK(u_i)` (6) | `BetweenFactorPose3` |
+//! | anchor | `X(i−1), X(i)` | `Log(X(i−1)⁻¹ X(i))`, `Z = I` (6) | `BetweenFactorPose3` |
+//! | IMU orientation | `X` | `Log(R_Zᵀ R)` (3) | `PoseRotationPrior<Pose3>` |
+//! | gyro | `X(i−1), X(i), G(i−1)` | `Log(Exp((ω − b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | custom |
+//! | bias prior | `G` | `b − b̄` (3) | `PriorFactor<Vector3>` |
+//! | bias random walk | `G(i−1), G(i)` | `b_i − b_{i−1}` (3) | `BetweenFactor<Vector3>`, `Z = 0` |
+//! | wall contact | `X` | `d(p) − (R_pipe − r_body)` (1) | custom |
+//!
+//! `Log` is SE(3)'s (GTSAM `Pose3::Logmap`, see [`super::se3`]) or SO(3)'s;
+//! `d(p)` is the distance of the disk centre from the pipe centreline.
+//! Jacobians (`J_r⁻¹` the inverse right Jacobians, `E` the error
+//! transform `exp(r)`):
+//!
+//! * between: `∂r/∂ξ_j = J_r⁻¹(r)`, `∂r/∂ξ_i = −J_r⁻¹(r) Ad(X_j⁻¹ X_i)`
+//!   (GTSAM `BetweenFactor`); prior: `J_r⁻¹(r)`;
+//! * IMU: `∂r/∂φ = J_r⁻¹(r)`, `∂r/∂ρ = 0`;
+//! * gyro: `∂r/∂φ_{i−1} = −J_r⁻¹(r) R_iᵀ R_{i−1}`, `∂r/∂φ_i = J_r⁻¹(r)`,
+//!   `∂r/∂b = J_r⁻¹(r) Eᵀ J_r((ω − b)dt) dt` (Forster et al., "On-manifold
+//!   preintegration", T-RO 2017, for one step);
+//! * wall: `∂r/∂ρ = nᵀ R`, `n = (p − c)/‖p − c‖` with `c` the closest
+//!   centreline point (zero on the centreline itself).
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, UnitQuaternion, Vector3, Vector6};
+
+use super::noise::Gaussian;
+use super::robust::Robust;
+use super::se3;
+use super::variables::{BiasKey, Key, PoseKey, Values};
+use crate::lie::{exp_so3, jr_inv_so3, jr_so3, log_so3};
+use crate::pipe::Pipe;
+
+/// Why a pose–pose between factor exists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BetweenRole {
+    /// PCC coupling `T(i) ≈ B(i) · FK(u_i)`.
+    Coupling,
+    /// The anchored disk does not move from `i − 1` to `i`.
+    Anchor,
+}
+
+impl BetweenRole {
+    /// Name in exports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BetweenRole::Coupling => "pcc_coupling",
+            BetweenRole::Anchor => "anchor",
+        }
+    }
+}
+
+/// The measurement part of a factor: its keys and measured value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FactorKind {
+    /// `Log(Z⁻¹ X)`.
+    PriorPose {
+        /// The pose.
+        key: PoseKey,
+        /// `Z`.
+        measured: Isometry3<f64>,
+    },
+    /// `Log(Z⁻¹ X_from⁻¹ X_to)`.
+    BetweenPose {
+        /// Why it exists.
+        role: BetweenRole,
+        /// `X_i`.
+        from: PoseKey,
+        /// `X_j`.
+        to: PoseKey,
+        /// `Z`, the pose of `to` in `from`'s frame.
+        measured: Isometry3<f64>,
+    },
+    /// `Log(R_Zᵀ R)`.
+    Rotation {
+        /// The pose.
+        key: PoseKey,
+        /// The measured orientation (world frame).
+        measured: UnitQuaternion<f64>,
+    },
+    /// `Log(Exp((ω − b)dt)⁻¹ R_fromᵀ R_to)`.
+    Gyro {
+        /// `X(i−1)`.
+        from: PoseKey,
+        /// `X(i)`.
+        to: PoseKey,
+        /// `G(i−1)`.
+        bias: BiasKey,
+        /// Mean body rate over the interval (rad/s).
+        omega: Vector3<f64>,
+        /// The interval (s).
+        dt: f64,
+    },
+    /// `b − b̄`.
+    PriorBias {
+        /// The bias.
+        key: BiasKey,
+        /// `b̄` (rad/s).
+        measured: Vector3<f64>,
+    },
+    /// `b_to − b_from`.
+    BiasWalk {
+        /// `G(i−1)`.
+        from: BiasKey,
+        /// `G(i)`.
+        to: BiasKey,
+    },
+    /// `d(p) − distance`.
+    Wall {
+        /// The anchored disk's pose.
+        key: PoseKey,
+        /// Wanted distance of its centre from the centreline (m).
+        distance: f64,
+    },
+}
+
+/// A factor: measurement, Gaussian noise and robust kernel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Factor {
+    /// Keys and measurement.
+    pub kind: FactorKind,
+    /// Noise model (its dimension equals the residual's).
+    pub noise: Gaussian,
+    /// Robust kernel on the whitened residual norm.
+    pub robust: Robust,
+}
+
+/// One factor linearised at some values: whitened, robust-weighted
+/// residual `√w r̃` and Jacobian blocks `√w L⁻¹ J` (rows beyond `dim` zero;
+/// bias blocks use the first 3 columns).
+#[derive(Debug, Clone)]
+pub struct Linearized {
+    /// Residual dimension.
+    pub dim: usize,
+    /// `√w L⁻¹ r`.
+    pub r: Vector6<f64>,
+    /// Up to three `(key, √w L⁻¹ ∂r/∂ξ)` blocks.
+    pub blocks: [Option<(Key, Matrix6<f64>)>; 3],
+    /// `ρ(‖L⁻¹ r‖)`.
+    pub loss: f64,
+}
+
+/// Residual dimension of a factor kind.
+pub fn residual_dim(kind: &FactorKind) -> usize {
+    match kind {
+        FactorKind::PriorPose { .. } | FactorKind::BetweenPose { .. } => 6,
+        FactorKind::Rotation { .. }
+        | FactorKind::Gyro { .. }
+        | FactorKind::PriorBias { .. }
+        | FactorKind::BiasWalk { .. } => 3,
+        FactorKind::Wall { .. } => 1,
+    }
+}
+
+/// Pose prior: `r = Log(Z⁻¹ X)`, `∂r/∂ξ = J_r⁻¹(r)`.
+pub fn prior_pose(x: &Isometry3<f64>, z: &Isometry3<f64>) -> (Vector6<f64>, Matrix6<f64>) {
+    let r = se3::log(&(z.inverse() * x));
+    (r, se3::jr_inv(&r))
+}
+
+/// Between: `r = Log(Z⁻¹ X_i⁻¹ X_j)`; returns `(r, ∂r/∂ξ_i, ∂r/∂ξ_j)`.
+pub fn between_pose(
+    xi: &Isometry3<f64>,
+    xj: &Isometry3<f64>,
+    z: &Isometry3<f64>,
+) -> (Vector6<f64>, Matrix6<f64>, Matrix6<f64>) {
+    let rel = xi.inverse() * xj;
+    let r = se3::log(&(z.inverse() * rel));
+    let jj = se3::jr_inv(&r);
+    let ji = -jj * se3::adjoint(&rel.inverse());
+    (r, ji, jj)
+}
+
+/// IMU orientation: `r = Log(R_Zᵀ R)`; returns `(r, ∂r/∂φ)` (`∂r/∂ρ = 0`).
+pub fn rotation(x: &Isometry3<f64>, z: &UnitQuaternion<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let r = log_so3(&(z.inverse() * x.rotation));
+    (r, jr_inv_so3(&r))
+}
+
+/// Gyro: `r = Log(Exp((ω − b)dt)⁻¹ R_iᵀ R_j)`; returns
+/// `(r, ∂r/∂φ_i, ∂r/∂φ_j, ∂r/∂b)`.
+pub fn gyro(
+    xi: &Isometry3<f64>,
+    xj: &Isometry3<f64>,
+    bias: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    dt: f64,
+) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>, Matrix3<f64>) {
+    let theta = (omega - bias) * dt;
+    let delta = xi.rotation.inverse() * xj.rotation;
+    let e = exp_so3(&theta).inverse() * delta;
+    let r = log_so3(&e);
+    let jri = jr_inv_so3(&r);
+    let delta_t = delta.inverse().to_rotation_matrix().into_inner();
+    let e_t = e.inverse().to_rotation_matrix().into_inner();
+    (r, -jri * delta_t, jri, jri * e_t * jr_so3(&theta) * dt)
+}
+
+/// Wall contact: `r = d(p) − distance`; returns `(r, ∂r/∂ρ)` (`∂r/∂φ = 0`).
+pub fn wall(x: &Isometry3<f64>, pipe: &Pipe, distance: f64) -> (f64, Vector3<f64>) {
+    let p = Point3::from(x.translation.vector);
+    let c = pipe.closest(&p);
+    let n = if c.distance > 0.0 {
+        (p - c.point) / c.distance
+    } else {
+        Vector3::zeros()
+    };
+    (
+        c.distance - distance,
+        x.rotation.to_rotation_matrix().into_inner().transpose() * n,
+    )
+}
+
+fn pad3(v: &Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0)
+}
+
+/// A 3 × 3 block into the top-left corner of a 6 × 6 matrix.
+fn pad33(m: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut out = Matrix6::zeros();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(m);
+    out
+}
+
+impl Factor {
+    /// Keys, in the order of the Jacobian blocks.
+    pub fn keys(&self) -> Vec<Key> {
+        match &self.kind {
+            FactorKind::PriorPose { key, .. }
+            | FactorKind::Rotation { key, .. }
+            | FactorKind::Wall { key, .. } => vec![Key::Pose(*key)],
+            FactorKind::BetweenPose { from, to, .. } => vec![Key::Pose(*from), Key::Pose(*to)],
+            FactorKind::Gyro { from, to, bias, .. } => {
+                vec![Key::Pose(*from), Key::Pose(*to), Key::Bias(*bias)]
+            }
+            FactorKind::PriorBias { key, .. } => vec![Key::Bias(*key)],
+            FactorKind::BiasWalk { from, to } => vec![Key::Bias(*from), Key::Bias(*to)],
+        }
+    }
+
+    /// Subtract `k` from the sample index of every key (fixed-lag
+    /// re-indexing after the oldest samples are dropped; indices below `k`
+    /// saturate at 0 and must not occur).
+    pub(crate) fn shift_samples(&mut self, k: usize) {
+        let p = |key: &mut PoseKey| key.sample = key.sample.saturating_sub(k);
+        let q = |key: &mut BiasKey| key.sample = key.sample.saturating_sub(k);
+        match &mut self.kind {
+            FactorKind::PriorPose { key, .. }
+            | FactorKind::Rotation { key, .. }
+            | FactorKind::Wall { key, .. } => p(key),
+            FactorKind::BetweenPose { from, to, .. } => {
+                p(from);
+                p(to)
+            }
+            FactorKind::Gyro { from, to, bias, .. } => {
+                p(from);
+                p(to);
+                q(bias)
+            }
+            FactorKind::PriorBias { key, .. } => q(key),
+            FactorKind::BiasWalk { from, to } => {
+                q(from);
+                q(to)
+            }
+        }
+    }
+
+    /// Unwhitened residual and Jacobian blocks (in [`Factor::keys`] order)
+    /// at `values`; `None` when a key is missing (or a wall factor has no
+    /// pipe).
+    pub fn raw(
+        &self,
+        values: &Values,
+        pipe: Option<&Pipe>,
+    ) -> Option<(Vector6<f64>, [Option<(Key, Matrix6<f64>)>; 3])> {
+        let pose = |k: &PoseKey| values.pose(k);
+        Some(match &self.kind {
+            FactorKind::PriorPose { key, measured } => {
+                let (r, j) = prior_pose(pose(key)?, measured);
+                (r, [Some((Key::Pose(*key), j)), None, None])
+            }
+            FactorKind::BetweenPose {
+                from, to, measured, ..
+            } => {
+                let (r, ji, jj) = between_pose(pose(from)?, pose(to)?, measured);
+                (
+                    r,
+                    [
+                        Some((Key::Pose(*from), ji)),
+                        Some((Key::Pose(*to), jj)),
+                        None,
+                    ],
+                )
+            }
+            FactorKind::Rotation { key, measured } => {
+                let (r, j) = rotation(pose(key)?, measured);
+                (pad3(&r), [Some((Key::Pose(*key), pad33(&j))), None, None])
+            }
+            FactorKind::Gyro {
+                from,
+                to,
+                bias,
+                omega,
+                dt,
+            } => {
+                let (r, ji, jj, jb) = gyro(pose(from)?, pose(to)?, values.bias(bias)?, omega, *dt);
+                (
+                    pad3(&r),
+                    [
+                        Some((Key::Pose(*from), pad33(&ji))),
+                        Some((Key::Pose(*to), pad33(&jj))),
+                        Some((Key::Bias(*bias), pad33(&jb))),
+                    ],
+                )
+            }
+            FactorKind::PriorBias { key, measured } => {
+                let r = values.bias(key)? - measured;
+                (
+                    pad3(&r),
+                    [
+                        Some((Key::Bias(*key), pad33(&Matrix3::identity()))),
+                        None,
+                        None,
+                    ],
+                )
+            }
+            FactorKind::BiasWalk { from, to } => {
+                let r = values.bias(to)? - values.bias(from)?;
+                (
+                    pad3(&r),
+                    [
+                        Some((Key::Bias(*from), pad33(&-Matrix3::identity()))),
+                        Some((Key::Bias(*to), pad33(&Matrix3::identity()))),
+                        None,
+                    ],
+                )
+            }
+            FactorKind::Wall { key, distance } => {
+                let (r, j) = wall(pose(key)?, pipe?, *distance);
+                let mut jm = Matrix6::zeros();
+                for c in 0..3 {
+                    jm[(0, 3 + c)] = j[c];
+                }
+                (
+                    Vector6::new(r, 0.0, 0.0, 0.0, 0.0, 0.0),
+                    [Some((Key::Pose(*key), jm)), None, None],
+                )
+            }
+        })
+    }
+
+    /// Whitened, robust-weighted linearisation (see [`Linearized`]).
+    pub fn linearize(&self, values: &Values, pipe: Option<&Pipe>) -> Option<Linearized> {
+        let (r, mut blocks) = self.raw(values, pipe)?;
+        let rw = self.noise.whiten(&r);
+        let e = rw.norm();
+        let loss = self.robust.loss(e);
+        let s = self.robust.weight(e).sqrt();
+        for (_, j) in blocks.iter_mut().flatten() {
+            *j = self.noise.whiten_jacobian(j) * s;
+        }
+        Some(Linearized {
+            dim: self.noise.dim(),
+            r: rw * s,
+            blocks,
+            loss,
+        })
+    }
+
+    /// `ρ(‖L⁻¹ r‖)` at `values`.
+    pub fn loss(&self, values: &Values, pipe: Option<&Pipe>) -> Option<f64> {
+        let (r, _) = self.raw(values, pipe)?;
+        Some(self.robust.loss(self.noise.whiten(&r).norm()))
+    }
+
+    /// The whitened residual `L⁻¹ r` (no robust weight), `dim` entries.
+    pub fn whitened(&self, values: &Values, pipe: Option<&Pipe>) -> Option<Vec<f64>> {
+        let (r, _) = self.raw(values, pipe)?;
+        Some(self.noise.whiten(&r).as_slice()[..self.noise.dim()].to_vec())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::End;
+    use crate::lie::retract;
+
+    fn pose(a: [f64; 6]) -> Isometry3<f64> {
+        Isometry3::new(
+            Vector3::new(a[3], a[4], a[5]),
+            Vector3::new(a[0], a[1], a[2]),
+        )
+    }
+
+    const H: f64 = 1e-6;
+
+    fn e6(c: usize) -> Vector6<f64> {
+        let mut e = Vector6::zeros();
+        e[c] = H;
+        e
+    }
+
+    /// Central differences of `f` under right perturbations `x ⊕ ξ`.
+    fn num_pose<const R: usize>(
+        x: &Isometry3<f64>,
+        f: impl Fn(&Isometry3<f64>) -> nalgebra::SVector<f64, R>,
+    ) -> nalgebra::SMatrix<f64, R, 6> {
+        let mut j = nalgebra::SMatrix::<f64, R, 6>::zeros();
+        for c in 0..6 {
+            let d = (f(&retract(x, &e6(c))) - f(&retract(x, &(-e6(c))))) / (2.0 * H);
+            j.set_column(c, &d);
+        }
+        j
+    }
+
+    fn num_vec(b: &Vector3<f64>, f: impl Fn(&Vector3<f64>) -> Vector3<f64>) -> Matrix3<f64> {
+        let mut j = Matrix3::zeros();
+        for c in 0..3 {
+            let mut e = Vector3::zeros();
+            e[c] = H;
+            j.set_column(c, &((f(&(b + e)) - f(&(b - e))) / (2.0 * H)));
+        }
+        j
+    }
+
+    fn poses() -> Vec<(Isometry3<f64>, Isometry3<f64>, Isometry3<f64>)> {
+        vec![
+            (
+                pose([0.3, -0.2, 1.1, 0.5, -1.0, 2.0]),
+                pose([-0.7, 0.4, 0.2, 0.1, 0.3, -0.6]),
+                pose([0.1, 0.9, -0.3, 0.2, 0.2, 0.1]),
+            ),
+            // nearly consistent (small residual, the usual case)
+            {
+                let a = pose([0.2, 0.1, -0.4, 0.01, 0.02, 0.1]);
+                let z = pose([0.05, -0.1, 0.02, 0.003, -0.002, 0.06]);
+                (a, a * z * pose([1e-5, -2e-5, 1e-5, 1e-6, 0.0, -2e-6]), z)
+            },
+            // exactly consistent (zero residual)
+            {
+                let a = pose([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                let z = pose([0.3, 0.0, 0.0, 0.0, 0.0, 0.05]);
+                (a, a * z, z)
+            },
+        ]
+    }
+
+    #[test]
+    fn prior_pose_jacobian() {
+        for (x, _, z) in poses() {
+            let (_, j) = prior_pose(&x, &z);
+            let n = num_pose(&x, |x| prior_pose(x, &z).0);
+            assert!((j - n).amax() < 1e-8, "{}", (j - n).amax());
+        }
+    }
+
+    #[test]
+    fn between_pose_jacobians() {
+        for (xi, xj, z) in poses() {
+            let (_, ji, jj) = between_pose(&xi, &xj, &z);
+            let ni = num_pose(&xi, |x| between_pose(x, &xj, &z).0);
+            let nj = num_pose(&xj, |x| between_pose(&xi, x, &z).0);
+            assert!((ji - ni).amax() < 1e-8, "{}", (ji - ni).amax());
+            assert!((jj - nj).amax() < 1e-8, "{}", (jj - nj).amax());
+        }
+    }
+
+    #[test]
+    fn between_matches_gtsam_definition() {
+        // Independent: log of meas⁻¹·(Xi⁻¹ Xj) via the matrix exponential test of se3.
+        let (xi, xj, z) = poses().remove(0);
+        let (r, _, _) = between_pose(&xi, &xj, &z);
+        let back = se3::exp(&r);
+        let want = z.inverse() * xi.inverse() * xj;
+        assert!((back.to_homogeneous() - want.to_homogeneous()).amax() < 1e-12);
+    }
+
+    #[test]
+    fn rotation_jacobian() {
+        for (x, _, z) in poses() {
+            let q = z.rotation;
+            let (_, j) = rotation(&x, &q);
+            let n = num_pose(&x, |x| rotation(x, &q).0);
+            assert!((n.fixed_view::<3, 3>(0, 0) - j).amax() < 1e-8);
+            assert!(n.fixed_view::<3, 3>(0, 3).amax() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn gyro_jacobians() {
+        let omega = Vector3::new(0.4, -1.2, 0.7);
+        let dt = 0.05;
+        for (xi, xj, _) in poses() {
+            for bias in [Vector3::new(0.01, 0.02, -0.03), Vector3::zeros()] {
+                let (_, ji, jj, jb) = gyro(&xi, &xj, &bias, &omega, dt);
+                let ni = num_pose(&xi, |x| gyro(x, &xj, &bias, &omega, dt).0);
+                let nj = num_pose(&xj, |x| gyro(&xi, x, &bias, &omega, dt).0);
+                let nb = num_vec(&bias, |b| gyro(&xi, &xj, b, &omega, dt).0);
+                assert!((ni.fixed_view::<3, 3>(0, 0) - ji).amax() < 1e-8);
+                assert!((nj.fixed_view::<3, 3>(0, 0) - jj).amax() < 1e-8);
+                assert!(ni.fixed_view::<3, 3>(0, 3).amax() < 1e-9);
+                assert!(nj.fixed_view::<3, 3>(0, 3).amax() < 1e-9);
+                assert!((nb - jb).amax() < 1e-8, "{}", (nb - jb).amax());
+            }
+        }
+    }
+
+    #[test]
+    fn gyro_residual_is_zero_for_consistent_rates() {
+        let xi = pose([0.2, -0.1, 0.3, 0.0, 0.0, 0.0]);
+        let omega = Vector3::new(0.5, 0.1, -0.2);
+        let bias = Vector3::new(0.01, -0.02, 0.005);
+        let dt = 0.02;
+        let xj = Isometry3::from_parts(
+            xi.translation,
+            xi.rotation * exp_so3(&((omega - bias) * dt)),
+        );
+        assert!(gyro(&xi, &xj, &bias, &omega, dt).0.amax() < 1e-15);
+    }
+
+    fn pipes() -> Vec<Pipe> {
+        vec![
+            Pipe::straight(
+                0.05,
+                Point3::new(0.01, -0.02, 0.0),
+                Vector3::new(0.1, 0.0, 1.0),
+                2.0,
+            )
+            .unwrap(),
+            Pipe::elbow(
+                0.05,
+                Point3::origin(),
+                Vector3::z(),
+                Vector3::x(),
+                crate::pipe::ElbowSpec {
+                    run_in: 0.3,
+                    bend_radius: 0.2,
+                    angle: std::f64::consts::FRAC_PI_2,
+                    run_out: 0.3,
+                },
+            )
+            .unwrap(),
+        ]
+    }
+
+    #[test]
+    fn wall_jacobian() {
+        for pipe in pipes() {
+            for x in [
+                pose([0.3, -0.2, 1.1, 0.02, -0.01, 0.1]),
+                pose([-0.5, 0.1, 0.2, 0.1, 0.03, 0.45]),
+            ] {
+                let (_, j) = wall(&x, &pipe, 0.03);
+                let n = num_pose(&x, |x| {
+                    nalgebra::SVector::<f64, 1>::new(wall(x, &pipe, 0.03).0)
+                });
+                assert!(n.fixed_view::<1, 3>(0, 0).amax() < 1e-9);
+                for c in 0..3 {
+                    assert!((n[(0, 3 + c)] - j[c]).abs() < 1e-8, "{n:?} {j:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn linearize_whitens_weights_and_keeps_keys() {
+        let (xi, xj, z) = poses().remove(0);
+        let mut v = Values {
+            layout: super::super::variables::Layout { bias: false },
+            samples: vec![super::super::variables::SampleState::new(xi, xj)],
+        };
+        v.samples[0].top = xj;
+        let f = Factor {
+            kind: FactorKind::BetweenPose {
+                role: BetweenRole::Coupling,
+                from: PoseKey::new(End::Bottom, 0),
+                to: PoseKey::new(End::Top, 0),
+                measured: z,
+            },
+            noise: Gaussian::isotropic(6, 0.5).unwrap(),
+            robust: Robust::Huber(1.0),
+        };
+        let lin = f.linearize(&v, None).unwrap();
+        let (r, ji, jj) = between_pose(&xi, &xj, &z);
+        let e = (r / 0.5).norm();
+        assert!(e > 1.0, "the test needs the Huber branch");
+        let s = (1.0 / e).sqrt();
+        assert!((lin.r - r / 0.5 * s).amax() < 1e-12);
+        assert!((lin.blocks[0].unwrap().1 - ji / 0.5 * s).amax() < 1e-12);
+        assert!((lin.blocks[1].unwrap().1 - jj / 0.5 * s).amax() < 1e-12);
+        assert!((lin.loss - (e - 0.5)).abs() < 1e-12);
+        assert_eq!(
+            f.keys(),
+            vec![
+                Key::Pose(PoseKey::new(End::Bottom, 0)),
+                Key::Pose(PoseKey::new(End::Top, 0))
+            ]
+        );
+    }
+}

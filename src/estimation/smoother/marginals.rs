@@ -1,0 +1,213 @@
+//! Marginal covariances: the diagonal blocks of `H⁻¹`, from the
+//! block-tridiagonal Cholesky factor in O(N), without the dense inverse.
+//!
+//! With `H = L Lᵀ` ([`super::block`]: diagonal blocks `Lᵢ`, sub-diagonal
+//! blocks `Uᵢᵀ`) and `Σ = H⁻¹`, the identity `Lᵀ Σ = L⁻¹` (whose right side
+//! is block lower triangular with diagonal blocks `Lᵢ⁻¹`) read block-row by
+//! block-row on and above the diagonal gives the backward recursion
+//! (Rauch–Tung–Striebel in information form; Golub and Plemmons, "Large
+//! scale geodetic least squares", 1980):
+//!
+//! * `Σ_{N−1,N−1} = L_{N−1}⁻ᵀ L_{N−1}⁻¹`;
+//! * `Mᵢ = Lᵢ⁻ᵀ U_{i+1}`, `Σ_{i,i+1} = −Mᵢ Σ_{i+1,i+1}`,
+//!   `Σᵢᵢ = Lᵢ⁻ᵀ Lᵢ⁻¹ + Mᵢ Σ_{i+1,i+1} Mᵢᵀ`.
+//!
+//! Cost `O(N d³)`. The covariances are of the tangent perturbation
+//! `ξ = [φ; ρ]` (rotation first) at the estimate, `X_true = X̂ ⊕ ξ`; to
+//! first order this is also GTSAM's `Marginals` convention
+//! (`X_true = X̂ · Exp(ξ)`).
+
+use nalgebra::{DMatrix, Matrix3, Matrix6};
+
+use super::block::{BlockCholesky, backward};
+use super::variables::Layout;
+
+/// Marginal covariances of every sample's block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marginals {
+    layout: Layout,
+    n: usize,
+    /// `Σᵢᵢ`, column-major, `d²` per sample.
+    blocks: Vec<f64>,
+}
+
+/// `(L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹` of a column-major lower-triangular block.
+fn inv_llt(l: &[f64], d: usize) -> Vec<f64> {
+    // columns of L⁻ᵀ L⁻¹: solve L y = eⱼ, then Lᵀ x = y
+    let mut out = vec![0.0; d * d];
+    for j in 0..d {
+        let col = &mut out[j * d..(j + 1) * d];
+        col[j] = 1.0;
+        super::block::forward(l, d, col);
+        backward(l, d, col);
+    }
+    out
+}
+
+/// `C = A B` for column-major `d × d` blocks.
+fn matmul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
+    let mut c = vec![0.0; d * d];
+    for j in 0..d {
+        for k in 0..d {
+            let bkj = b[j * d + k];
+            if bkj != 0.0 {
+                for i in 0..d {
+                    c[j * d + i] += a[k * d + i] * bkj;
+                }
+            }
+        }
+    }
+    c
+}
+
+/// Covariance of the last block only, `(L_{N−1} L_{N−1}ᵀ)⁻¹`
+/// (column-major `d × d`): the filtering marginal of the newest sample.
+pub fn last_block(f: &BlockCholesky) -> Vec<f64> {
+    if f.n == 0 {
+        return Vec::new();
+    }
+    inv_llt(f.l_block(f.n - 1), f.d)
+}
+
+impl Marginals {
+    /// Run the backward recursion on a factor of the information matrix.
+    pub fn from_factor(layout: Layout, f: &BlockCholesky) -> Self {
+        let (n, d) = (f.n, f.d);
+        let dd = d * d;
+        let mut blocks = vec![0.0; n * dd];
+        if n == 0 {
+            return Marginals { layout, n, blocks };
+        }
+        let last = inv_llt(f.l_block(n - 1), d);
+        blocks[(n - 1) * dd..].copy_from_slice(&last);
+        for i in (0..n - 1).rev() {
+            let li = f.l_block(i);
+            // Mᵢ = Lᵢ⁻ᵀ U_{i+1}
+            let mut m = f.u_block(i + 1).to_vec();
+            for col in m.chunks_exact_mut(d) {
+                backward(li, d, col);
+            }
+            let next = &blocks[(i + 1) * dd..(i + 2) * dd];
+            let ms = matmul(&m, next, d);
+            let mut s = inv_llt(li, d);
+            // + (Mᵢ Σ) Mᵢᵀ
+            for c in 0..d {
+                for r in 0..d {
+                    let mut acc = 0.0;
+                    for k in 0..d {
+                        acc += ms[k * d + r] * m[k * d + c];
+                    }
+                    s[c * d + r] += acc;
+                }
+            }
+            // symmetrise against rounding
+            for c in 0..d {
+                for r in c + 1..d {
+                    let v = 0.5 * (s[c * d + r] + s[r * d + c]);
+                    s[c * d + r] = v;
+                    s[r * d + c] = v;
+                }
+            }
+            blocks[i * dd..(i + 1) * dd].copy_from_slice(&s);
+        }
+        Marginals { layout, n, blocks }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The full `d × d` covariance of sample `i`'s block (both poses and
+    /// any biases, with their cross-covariances), [`Layout`] order.
+    pub fn sample(&self, i: usize) -> Option<DMatrix<f64>> {
+        let d = self.layout.dim();
+        (i < self.n)
+            .then(|| DMatrix::from_column_slice(d, d, &self.blocks[i * d * d..(i + 1) * d * d]))
+    }
+
+    fn sub6(&self, i: usize, o: usize) -> Option<Matrix6<f64>> {
+        let d = self.layout.dim();
+        let b = self.blocks.get(i * d * d..(i + 1) * d * d)?;
+        Some(Matrix6::from_fn(|r, c| b[(o + c) * d + o + r]))
+    }
+
+    /// 6 × 6 covariance of `B(i)`, rotation first.
+    pub fn bottom(&self, i: usize) -> Option<Matrix6<f64>> {
+        self.sub6(i, 0)
+    }
+
+    /// 6 × 6 covariance of `T(i)`, rotation first.
+    pub fn top(&self, i: usize) -> Option<Matrix6<f64>> {
+        self.sub6(i, 6)
+    }
+
+    /// 3 × 3 covariance of a gyro bias (`None` without biases).
+    pub fn bias(&self, i: usize, disk: crate::gait::End) -> Option<Matrix3<f64>> {
+        if !self.layout.bias || i >= self.n {
+            return None;
+        }
+        let d = self.layout.dim();
+        let o = if disk == crate::gait::End::Bottom {
+            12
+        } else {
+            15
+        };
+        let b = &self.blocks[i * d * d..(i + 1) * d * d];
+        Some(Matrix3::from_fn(|r, c| b[(o + c) * d + o + r]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::smoother::block::BlockSystem;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn recursion_equals_dense_inverse() {
+        let d = 12;
+        let n = 6;
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut s = BlockSystem::zeros(n, d);
+        // random SPD band: H = AᵀA + I with A banded
+        let a = DMatrix::from_fn(n * d, n * d, |r, c| {
+            if (r / d).abs_diff(c / d) <= 1 && r / d >= c / d {
+                rng.random_range(-1.0..1.0)
+            } else {
+                0.0
+            }
+        });
+        // AᵀA for lower block-bidiagonal A is block-tridiagonal
+        let h = a.transpose() * &a + DMatrix::identity(n * d, n * d);
+        for i in 0..n {
+            for c in 0..d {
+                for r in 0..d {
+                    s.diag[i * d * d + c * d + r] = h[(i * d + r, i * d + c)];
+                    if i > 0 {
+                        s.upper[i * d * d + c * d + r] = h[((i - 1) * d + r, i * d + c)];
+                    }
+                }
+            }
+        }
+        assert!((s.to_dense() - &h).amax() < 1e-14);
+        let m = Marginals::from_factor(Layout { bias: false }, &s.factor(0.0).unwrap());
+        let inv = h.try_inverse().unwrap();
+        for i in 0..n {
+            let want = inv.view((i * d, i * d), (d, d));
+            let got = m.sample(i).unwrap();
+            assert!((got - want).amax() < 1e-12 * want.amax(), "block {i}");
+            let b = m.bottom(i).unwrap();
+            assert!((b - want.view((0, 0), (6, 6))).amax() < 1e-12 * want.amax());
+            let t = m.top(i).unwrap();
+            assert!((t - want.view((6, 6), (6, 6))).amax() < 1e-12 * want.amax());
+        }
+        assert!(m.sample(n).is_none());
+    }
+}

@@ -1,0 +1,373 @@
+//! Variables of the smoother and their keys.
+//!
+//! At every sample `i` (time `i·dt`) the graph holds
+//!
+//! | key | GTSAM symbol | type | what |
+//! |---|---|---|---|
+//! | `B(i)` | `b<i>` | `Pose3` | world pose of the bottom disk |
+//! | `T(i)` | `t<i>` | `Pose3` | world pose of the top disk |
+//! | `G_b(i)` | `g<i>` | `Vector3` | gyro bias of the bottom IMU (rad/s), only with gyro factors |
+//! | `G_t(i)` | `h<i>` | `Vector3` | gyro bias of the top IMU (rad/s), only with gyro factors |
+//!
+//! The GTSAM symbol is `Symbol(c, i)`, whose integer key is
+//! `(c as u64) << 56 | i` (what `gtsam.symbol('b', i)` returns).
+//!
+//! The variables are ordered **by sample**: sample `i`'s block is
+//! `[B(i) (6), T(i) (6), G_b(i) (3), G_t(i) (3)]`, 12 or 18 dimensions
+//! ([`Layout`]). Every factor touches one sample or two consecutive ones,
+//! so the normal equations are block-tridiagonal in this order.
+//!
+//! Pose perturbations are `ξ = [φ; ρ]` (rotation first) in the product
+//! retraction of [`crate::lie::retract`]: `T ⊕ ξ = (R Exp φ, p + R ρ)`;
+//! biases are perturbed additively.
+
+use std::fmt;
+
+use nalgebra::{Isometry3, Vector3, Vector6};
+
+use crate::gait::End;
+use crate::lie;
+
+/// Key of a pose variable: `B(i)` or `T(i)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoseKey {
+    /// Which disk.
+    pub disk: End,
+    /// Sample index.
+    pub sample: usize,
+}
+
+/// Key of a gyro-bias variable: `G_b(i)` or `G_t(i)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BiasKey {
+    /// Which disk's IMU.
+    pub disk: End,
+    /// Sample index.
+    pub sample: usize,
+}
+
+/// Any variable's key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Key {
+    /// A pose.
+    Pose(PoseKey),
+    /// A gyro bias.
+    Bias(BiasKey),
+}
+
+/// `B(i)`.
+pub fn b(i: usize) -> PoseKey {
+    PoseKey {
+        disk: End::Bottom,
+        sample: i,
+    }
+}
+
+/// `T(i)`.
+pub fn t(i: usize) -> PoseKey {
+    PoseKey {
+        disk: End::Top,
+        sample: i,
+    }
+}
+
+/// `G_b(i)` or `G_t(i)`.
+pub fn g(disk: End, i: usize) -> BiasKey {
+    BiasKey { disk, sample: i }
+}
+
+impl PoseKey {
+    /// The pose key of `disk` at sample `i`.
+    pub fn new(disk: End, i: usize) -> Self {
+        PoseKey { disk, sample: i }
+    }
+}
+
+impl Key {
+    /// Sample index.
+    pub fn sample(&self) -> usize {
+        match self {
+            Key::Pose(k) => k.sample,
+            Key::Bias(k) => k.sample,
+        }
+    }
+
+    /// GTSAM symbol character: `b`, `t`, `g`, `h`.
+    pub fn symbol_char(&self) -> char {
+        match self {
+            Key::Pose(PoseKey {
+                disk: End::Bottom, ..
+            }) => 'b',
+            Key::Pose(PoseKey { disk: End::Top, .. }) => 't',
+            Key::Bias(BiasKey {
+                disk: End::Bottom, ..
+            }) => 'g',
+            Key::Bias(BiasKey { disk: End::Top, .. }) => 'h',
+        }
+    }
+
+    /// GTSAM integer key `(c << 56) | i`.
+    pub fn symbol(&self) -> u64 {
+        ((self.symbol_char() as u64) << 56) | self.sample() as u64
+    }
+
+    /// Parse `b12`, `t0`, `g3`, `h3` (the [`fmt::Display`] form).
+    pub fn parse(s: &str) -> Option<Key> {
+        let mut chars = s.chars();
+        let c = chars.next()?;
+        let rest = chars.as_str();
+        if rest.is_empty() || !rest.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        let i: usize = rest.parse().ok()?;
+        Some(match c {
+            'b' => Key::Pose(b(i)),
+            't' => Key::Pose(t(i)),
+            'g' => Key::Bias(g(End::Bottom, i)),
+            'h' => Key::Bias(g(End::Top, i)),
+            _ => return None,
+        })
+    }
+
+    /// Tangent dimension: 6 for poses, 3 for biases.
+    pub fn dim(&self) -> usize {
+        match self {
+            Key::Pose(_) => 6,
+            Key::Bias(_) => 3,
+        }
+    }
+}
+
+impl fmt::Display for Key {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}{}", self.symbol_char(), self.sample())
+    }
+}
+
+impl From<PoseKey> for Key {
+    fn from(k: PoseKey) -> Self {
+        Key::Pose(k)
+    }
+}
+
+impl From<BiasKey> for Key {
+    fn from(k: BiasKey) -> Self {
+        Key::Bias(k)
+    }
+}
+
+/// Which variables every sample holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Gyro-bias variables `G_b(i)`, `G_t(i)` at every sample.
+    pub bias: bool,
+}
+
+impl Layout {
+    /// Dimension of one sample's block: 12, or 18 with biases.
+    pub fn dim(&self) -> usize {
+        if self.bias { 18 } else { 12 }
+    }
+
+    /// Offset of a variable inside its sample's block, or `None` when the
+    /// layout does not hold it.
+    pub fn offset(&self, key: &Key) -> Option<usize> {
+        match key {
+            Key::Pose(PoseKey {
+                disk: End::Bottom, ..
+            }) => Some(0),
+            Key::Pose(PoseKey { disk: End::Top, .. }) => Some(6),
+            Key::Bias(k) if self.bias => Some(if k.disk == End::Bottom { 12 } else { 15 }),
+            Key::Bias(_) => None,
+        }
+    }
+
+    /// The keys of sample `i`, in block order.
+    pub fn keys(&self, i: usize) -> Vec<Key> {
+        let mut out = vec![Key::Pose(b(i)), Key::Pose(t(i))];
+        if self.bias {
+            out.push(Key::Bias(g(End::Bottom, i)));
+            out.push(Key::Bias(g(End::Top, i)));
+        }
+        out
+    }
+}
+
+/// Values of one sample's variables (biases are zero and ignored when the
+/// layout has none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleState {
+    /// `B(i)`.
+    pub bottom: Isometry3<f64>,
+    /// `T(i)`.
+    pub top: Isometry3<f64>,
+    /// `G_b(i)` (rad/s).
+    pub bias_bottom: Vector3<f64>,
+    /// `G_t(i)` (rad/s).
+    pub bias_top: Vector3<f64>,
+}
+
+impl SampleState {
+    /// Both poses, zero biases.
+    pub fn new(bottom: Isometry3<f64>, top: Isometry3<f64>) -> Self {
+        SampleState {
+            bottom,
+            top,
+            bias_bottom: Vector3::zeros(),
+            bias_top: Vector3::zeros(),
+        }
+    }
+
+    /// The pose of `disk`.
+    pub fn pose(&self, disk: End) -> &Isometry3<f64> {
+        match disk {
+            End::Bottom => &self.bottom,
+            End::Top => &self.top,
+        }
+    }
+
+    /// The bias of `disk`'s IMU.
+    pub fn bias(&self, disk: End) -> &Vector3<f64> {
+        match disk {
+            End::Bottom => &self.bias_bottom,
+            End::Top => &self.bias_top,
+        }
+    }
+
+    /// `x ⊕ δ` for a block vector `δ` in [`Layout`] order.
+    pub fn retract(&self, layout: Layout, delta: &[f64]) -> SampleState {
+        let six = |o: usize| Vector6::from_column_slice(&delta[o..o + 6]);
+        let mut out = SampleState {
+            bottom: lie::retract(&self.bottom, &six(0)),
+            top: lie::retract(&self.top, &six(6)),
+            ..*self
+        };
+        if layout.bias {
+            out.bias_bottom += Vector3::from_column_slice(&delta[12..15]);
+            out.bias_top += Vector3::from_column_slice(&delta[15..18]);
+        }
+        out
+    }
+
+    /// `x ⊖ x̄` (the inverse of [`SampleState::retract`]) in [`Layout`] order.
+    pub fn local(&self, layout: Layout, base: &SampleState) -> Vec<f64> {
+        let mut out = Vec::with_capacity(layout.dim());
+        out.extend_from_slice(lie::local(&base.bottom, &self.bottom).as_slice());
+        out.extend_from_slice(lie::local(&base.top, &self.top).as_slice());
+        if layout.bias {
+            out.extend_from_slice((self.bias_bottom - base.bias_bottom).as_slice());
+            out.extend_from_slice((self.bias_top - base.bias_top).as_slice());
+        }
+        out
+    }
+}
+
+/// Values of every variable, one [`SampleState`] per sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Values {
+    /// Which variables each sample holds.
+    pub layout: Layout,
+    /// Per sample, in order.
+    pub samples: Vec<SampleState>,
+}
+
+impl Values {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Total tangent dimension `N · d`.
+    pub fn dim(&self) -> usize {
+        self.samples.len() * self.layout.dim()
+    }
+
+    /// The pose of `k` (`None` for a sample out of range).
+    pub fn pose(&self, k: &PoseKey) -> Option<&Isometry3<f64>> {
+        self.samples.get(k.sample).map(|s| s.pose(k.disk))
+    }
+
+    /// The bias of `k` (`None` for a sample out of range).
+    pub fn bias(&self, k: &BiasKey) -> Option<&Vector3<f64>> {
+        self.samples.get(k.sample).map(|s| s.bias(k.disk))
+    }
+
+    /// `x ⊕ δ` for a full tangent vector (`N · d` entries, sample-major).
+    /// Returns `None` when `delta` has the wrong length.
+    pub fn retract(&self, delta: &[f64]) -> Option<Values> {
+        let d = self.layout.dim();
+        if delta.len() != self.dim() {
+            return None;
+        }
+        Some(Values {
+            layout: self.layout,
+            samples: self
+                .samples
+                .iter()
+                .zip(delta.chunks_exact(d))
+                .map(|(s, dx)| s.retract(self.layout, dx))
+                .collect(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_print_parse_and_encode_like_gtsam_symbols() {
+        for k in [
+            Key::Pose(b(0)),
+            Key::Pose(t(12)),
+            Key::Bias(g(End::Bottom, 7)),
+            Key::Bias(g(End::Top, 99_999)),
+        ] {
+            assert_eq!(Key::parse(&k.to_string()), Some(k));
+        }
+        assert_eq!(Key::Pose(b(5)).to_string(), "b5");
+        // gtsam.symbol('b', 5) == 7061644215716937733
+        assert_eq!(Key::Pose(b(5)).symbol(), 7_061_644_215_716_937_733);
+        assert_eq!(Key::parse("x3"), None);
+        assert_eq!(Key::parse("b"), None);
+        assert_eq!(Key::parse("b-1"), None);
+    }
+
+    #[test]
+    fn layout_offsets_tile_the_block() {
+        let l = Layout { bias: true };
+        let mut covered = vec![0; l.dim()];
+        for k in l.keys(3) {
+            let o = l.offset(&k).unwrap();
+            for c in &mut covered[o..o + k.dim()] {
+                *c += 1;
+            }
+        }
+        assert!(covered.iter().all(|&c| c == 1));
+        assert_eq!(
+            Layout { bias: false }.offset(&Key::Bias(g(End::Top, 0))),
+            None
+        );
+    }
+
+    #[test]
+    fn retract_then_local_is_identity() {
+        let l = Layout { bias: true };
+        let s = SampleState {
+            bottom: Isometry3::new(Vector3::new(0.1, 0.2, 0.3), Vector3::new(0.3, -0.2, 0.1)),
+            top: Isometry3::new(Vector3::new(-0.1, 0.0, 0.5), Vector3::new(-0.4, 0.2, 0.9)),
+            bias_bottom: Vector3::new(0.01, 0.0, -0.02),
+            bias_top: Vector3::new(0.0, 0.03, 0.0),
+        };
+        let delta: Vec<f64> = (0..18).map(|i| 0.01 * (i as f64 - 8.0)).collect();
+        let back = s.retract(l, &delta).local(l, &s);
+        for (a, b) in back.iter().zip(&delta) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+}

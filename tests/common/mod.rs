@@ -1,0 +1,2 @@
+//! Shared test data.
+pub mod climb_data;
