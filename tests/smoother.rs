@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::climb_data::{Climb, Noise, climb};
+use common::climb_data::{Climb, Noise, climb, dead_reckoning};
 use kresling::estimation::smoother::{
     FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values, build_graph,
     export,
@@ -182,42 +182,94 @@ fn marginals_equal_the_dense_inverse_of_the_information() {
 
 #[test]
 fn imu_outliers_barely_move_robust_solutions_and_do_move_least_squares() {
+    // 30° spikes on both IMUs at four samples, two while a disk is anchored
+    // (its 15 readings of the cycle share one orientation) and two on the
+    // free disk (whose orientation at that sample only the coupling, σ ≈ 3°
+    // in bending, contradicts).
     let base = SmootherConfig::default();
     let clean = climb(60, 15, 4, &noise(&base));
     let mut dirty = climb(60, 15, 4, &noise(&base));
-    // 30° spikes about varying axes on both IMUs
-    for (k, i) in [7usize, 22, 37, 52].into_iter().enumerate() {
+    let spiked = [7usize, 22, 37, 52];
+    for (k, &i) in spiked.iter().enumerate() {
         let axis = Vector3::new(1.0, (k as f64) - 1.5, 0.5).normalize();
         let spike = exp_so3(&(axis * 30.0 * DEG));
         let s = &mut dirty.samples[i];
         s.imu_bottom = Some(s.imu_bottom.unwrap() * spike);
         s.imu_top = Some(s.imu_top.unwrap() * spike.inverse());
     }
-    let mut shift = Vec::new();
-    for kernel in [Robust::None, Robust::Huber(1.345), Robust::Cauchy(2.385)] {
+    let mut anchored_shift = Vec::new();
+    let mut free_shift = Vec::new();
+    for kernel in [
+        Robust::None,
+        Robust::Huber(1.345),
+        Robust::Cauchy(2.385),
+        base.imu_robust,
+    ] {
         let cfg = SmootherConfig {
             imu_robust: kernel,
             ..base.clone()
         };
-        let a = graph_of(&clean, &cfg);
-        let b = graph_of(&dirty, &cfg);
-        let sa = a.optimize(&cfg.lm).unwrap();
-        let sb = b.optimize(&cfg.lm).unwrap();
-        let (rot, pos) = max_pose_diff(&sa.values, &sb.values);
-        shift.push((rot / DEG, pos));
+        let (ga, gb) = (graph_of(&clean, &cfg), graph_of(&dirty, &cfg));
+        let sa = ga.optimize(&cfg.lm).unwrap();
+        let sb = gb.optimize(&cfg.lm).unwrap();
+        // the anchored disk over all samples, the free disk at the spikes
+        let (mut anc, mut free) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+        for i in 0..clean.samples.len() {
+            let (xa, xb) = (&sa.values.samples[i], &sb.values.samples[i]);
+            let (a_anch, b_anch, a_free, b_free) = match clean.samples[i].anchored {
+                End::Bottom => (&xa.bottom, &xb.bottom, &xa.top, &xb.top),
+                End::Top => (&xa.top, &xb.top, &xa.bottom, &xb.bottom),
+            };
+            let d = |x: &Isometry3<f64>, y: &Isometry3<f64>| {
+                (
+                    angle_between(&x.rotation, &y.rotation) / DEG,
+                    (x.translation.vector - y.translation.vector).norm(),
+                )
+            };
+            let da = d(a_anch, b_anch);
+            anc = (anc.0.max(da.0), anc.1.max(da.1));
+            if spiked.contains(&i) {
+                let df = d(a_free, b_free);
+                free = (free.0.max(df.0), free.1.max(df.1));
+            }
+        }
+        anchored_shift.push(anc);
+        free_shift.push(free);
     }
-    let (ls, huber, cauchy) = (shift[0], shift[1], shift[2]);
-    eprintln!("outlier shift (deg, m): LS {ls:?}, Huber {huber:?}, Cauchy {cauchy:?}");
-    assert!(ls.0 > 3.0, "least squares should move: {ls:?}");
-    assert!(
-        huber.0 < 0.2 * ls.0 && huber.0 < 1.5,
-        "Huber moved {huber:?} (LS {ls:?})"
+    eprintln!(
+        "anchored-disk shift (deg, m): LS {:?}, Huber(1.345) {:?}, Cauchy {:?}, default Huber(2.8) {:?}",
+        anchored_shift[0], anchored_shift[1], anchored_shift[2], anchored_shift[3]
     );
-    assert!(
-        cauchy.0 < 0.05 * ls.0 && cauchy.0 < 0.3,
-        "Cauchy moved {cauchy:?} (LS {ls:?})"
+    eprintln!(
+        "free-disk shift at the spikes: LS {:?}, Huber(1.345) {:?}, Cauchy {:?}, default {:?}",
+        free_shift[0], free_shift[1], free_shift[2], free_shift[3]
     );
-    assert!(huber.1 < 0.2 * ls.1 && cauchy.1 < 0.1 * ls.1);
+    // (what the robust anchors still move comes from the free disks' residual
+    // pull through the coupling, not from the anchored disks' own spikes)
+    let ls = anchored_shift[0];
+    assert!(ls.0 > 0.5, "least squares should move the anchors: {ls:?}");
+    for (k, s) in anchored_shift.iter().enumerate().skip(1) {
+        assert!(
+            s.0 < 0.1 * ls.0 && s.1 < 0.2 * ls.1,
+            "kernel {k}: anchors moved {s:?} (LS {ls:?})"
+        );
+    }
+    // the free disk: only the coupling (σ ≈ 3° in bending) contradicts its
+    // IMU, so even a perfect rejection leaves ~1° of change; the kernels cut
+    // the least-squares shift by 4× (Huber 1.345), 10× (Cauchy), 2× (Huber 2.8)
+    let ls = free_shift[0];
+    assert!(
+        ls.0 > 10.0,
+        "least squares should follow the spikes: {ls:?}"
+    );
+    let limits = [0.0, 0.25, 0.12, 0.5];
+    for k in 1..4 {
+        assert!(
+            free_shift[k].0 < limits[k] * ls.0,
+            "kernel {k}: free disk moved {:?} (LS {ls:?})",
+            free_shift[k]
+        );
+    }
 }
 
 fn straight_pipe() -> Pipe {
@@ -286,11 +338,11 @@ fn export_import_round_trip_reproduces_graph_and_optimum() {
         assert!((c1 - c2).abs() <= 1e-12 * c1, "{c1} vs {c2}");
     }
     let sol2 = h.optimize(&tight()).unwrap();
+    // Both runs stop where double precision no longer lowers the cost
+    // (ΔF ~ 1e-13 · F), which pins the weakly observed positions to a few
+    // nanometres; the rebuilt pipe differs from the original in the last bits.
     let (rot, pos) = max_pose_diff(&sol.values, &sol2.values);
-    assert!(
-        rot < 1e-10 && pos < 1e-11,
-        "optimum moved {rot} rad {pos} m"
-    );
+    assert!(rot < 1e-10 && pos < 2e-8, "optimum moved {rot} rad {pos} m");
     for i in 0..g.len() {
         let (a, b) = (sol.values.samples[i], sol2.values.samples[i]);
         assert!((a.bias_bottom - b.bias_bottom).amax() < 1e-10);
@@ -380,11 +432,18 @@ fn nees(est: &Isometry3<f64>, truth: &Isometry3<f64>, cov: &Matrix6<f64>) -> f64
 
 #[test]
 fn synthetic_climb_beats_dead_reckoning_and_is_consistent() {
+    // Over ten seeds of 300 samples (12 cycles, alternating anchors): the
+    // smoother beats dead reckoning on every run, and the marginals are
+    // consistent. (The errors are strongly correlated within a run, the
+    // position error being a random walk over the anchor switches, so the
+    // in-bounds fraction of a single run varies; 20 seeds give 93 %.)
     let cfg = SmootherConfig::default();
     let mut inside = 0usize;
     let mut total = 0usize;
     let mut nees_sum = 0.0;
-    for seed in 0..4 {
+    let (mut ratio_pos, mut ratio_rot) = (0.0, 0.0);
+    let seeds = 10;
+    for seed in 0..seeds {
         let c = climb(300, 25, 100 + seed, &noise(&cfg));
         let g = graph_of(&c, &cfg);
         let sol = g.optimize(&cfg.lm).unwrap();
@@ -395,23 +454,18 @@ fn synthetic_climb_beats_dead_reckoning_and_is_consistent() {
             .copied()
             .zip(sol.top.iter().copied())
             .collect();
-        let dr: Vec<_> = g
-            .initial()
-            .samples
-            .iter()
-            .map(|s| (s.bottom, s.top))
-            .collect();
-        let (s, d) = (score(&est, &c.truth), score(&dr, &c.truth));
+        let (s, d) = (score(&est, &c.truth), score(&dead_reckoning(&c), &c.truth));
         eprintln!(
             "seed {seed}: smoother {:.3} mm {:.3}°, dead reckoning {:.3} mm {:.3}° ({} iterations)",
             s.rmse_pos * 1e3,
             s.rmse_rot_deg,
             d.rmse_pos * 1e3,
             d.rmse_rot_deg,
-            sol.iterations
+            sol.iterations,
         );
-        assert!(s.rmse_pos < 0.5 * d.rmse_pos);
-        assert!(s.rmse_rot_deg < 0.5 * d.rmse_rot_deg);
+        assert!(s.rmse_pos < d.rmse_pos && s.rmse_rot_deg < d.rmse_rot_deg);
+        ratio_pos += s.rmse_pos / d.rmse_pos / seeds as f64;
+        ratio_rot += s.rmse_rot_deg / d.rmse_rot_deg / seeds as f64;
         let m = sol.marginals().unwrap();
         for i in 0..g.len() {
             for (x, t, cov) in [
@@ -428,11 +482,13 @@ fn synthetic_climb_beats_dead_reckoning_and_is_consistent() {
         }
     }
     let frac = inside as f64 / total as f64;
+    let mean = nees_sum / total as f64;
     eprintln!(
-        "NEES mean {:.2}, in 95 % bounds {:.1} %",
-        nees_sum / total as f64,
+        "mean RMSE ratio smoother/dead reckoning: position {ratio_pos:.2}, orientation {ratio_rot:.2}; NEES mean {mean:.2}, in 95 % bounds {:.1} %",
         100.0 * frac
     );
+    assert!(ratio_pos < 0.6 && ratio_rot < 0.3);
+    assert!((4.5..7.5).contains(&mean), "NEES mean {mean}");
     assert!(
         frac >= 0.90,
         "NEES in bounds for {:.1} % of samples",
@@ -471,9 +527,8 @@ fn gyro_factors_estimate_the_bias() {
         assert!(err.norm() < 0.3 * bias[k].norm());
     }
     // and the gyro helps the orientation
-    let plain = graph_of(&c, &SmootherConfig::default())
-        .optimize(&cfg.lm)
-        .unwrap();
+    let plain_graph = graph_of(&c, &SmootherConfig::default());
+    let plain = plain_graph.optimize(&cfg.lm).unwrap();
     let with: Vec<_> = sol
         .bottom
         .iter()
@@ -516,7 +571,10 @@ fn wall_factor_pulls_the_anchored_disk_to_the_wall_distance() {
 
 #[test]
 fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one() {
-    let cfg = SmootherConfig::default();
+    let cfg = SmootherConfig {
+        lm: tight(),
+        ..Default::default()
+    };
     let c = climb(150, 25, 9, &noise(&cfg));
     let g = graph_of(&c, &cfg);
     let batch = g.optimize(&cfg.lm).unwrap();
@@ -570,13 +628,19 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
             let gi = build_graph(&c.model, &c.samples[..=i], c.dt, &c.prior, &cfg, None).unwrap();
             let si = gi.optimize(&cfg.lm).unwrap();
             let mi = si.marginals().unwrap();
-            let ang = angle_between(&si.top[i].rotation, &e.top.rotation);
-            let dp = (si.top[i].translation.vector - e.top.translation.vector).norm();
-            assert!(
-                ang < 1e-3 * DEG && dp < 1e-6,
-                "sample {i}: {ang} rad, {dp} m"
-            );
+            // the marginalised priors were linearised at earlier estimates:
+            // agreement to a small fraction of a standard deviation
             let ct = mi.top(i).unwrap();
+            for (x, y, cov) in [
+                (&si.top[i], &e.top, ct),
+                (&si.bottom[i], &e.bottom, mi.bottom(i).unwrap()),
+            ] {
+                let md = nees(x, y, &cov).sqrt();
+                assert!(
+                    md < 0.01,
+                    "sample {i}: {md} σ from the batch filtering solution"
+                );
+            }
             assert!(
                 (ct - e.cov_top).amax() < 0.02 * ct.amax(),
                 "sample {i} covariance"

@@ -117,19 +117,19 @@ pub fn climb(n: usize, cycle: usize, seed: u64, noise: &Noise) -> Climb {
         let mut s = GraphSample::new(anchored, cmd);
         s.imu_bottom = Some(imu(&mut rng, &b));
         s.imu_top = Some(imu(&mut rng, &t));
-        if noise.gyro_density > 0.0 {
-            if let Some(&(pb, pt)) = truth.last() {
-                let rate = |rng: &mut ChaCha8Rng,
-                            p: &Isometry3<f64>,
-                            x: &Isometry3<f64>,
-                            bias: &Vector3<f64>| {
-                    (p.rotation.inverse() * x.rotation).scaled_axis() / dt
-                        + bias
-                        + gauss3(rng, noise.gyro_density / dt.sqrt())
-                };
-                s.gyro_bottom = Some(rate(&mut rng, &pb, &b, &noise.gyro_bias[0]));
-                s.gyro_top = Some(rate(&mut rng, &pt, &t, &noise.gyro_bias[1]));
-            }
+        if noise.gyro_density > 0.0
+            && let Some(&(pb, pt)) = truth.last()
+        {
+            let rate = |rng: &mut ChaCha8Rng,
+                        p: &Isometry3<f64>,
+                        x: &Isometry3<f64>,
+                        bias: &Vector3<f64>| {
+                (p.rotation.inverse() * x.rotation).scaled_axis() / dt
+                    + bias
+                    + gauss3(rng, noise.gyro_density / dt.sqrt())
+            };
+            s.gyro_bottom = Some(rate(&mut rng, &pb, &b, &noise.gyro_bias[0]));
+            s.gyro_top = Some(rate(&mut rng, &pt, &t, &noise.gyro_bias[1]));
         }
         samples.push(s);
         truth.push((b, t));
@@ -141,4 +141,23 @@ pub fn climb(n: usize, cycle: usize, seed: u64, noise: &Noise) -> Climb {
         prior,
         dt,
     }
+}
+
+/// Plain dead reckoning from the commanded lengths (the `model_only`
+/// baseline): `B(0)` = the prior, then the anchored disk stays and the free
+/// one follows `FK(u_cmd)`.
+pub fn dead_reckoning(c: &Climb) -> Vec<(Isometry3<f64>, Isometry3<f64>)> {
+    let mut out: Vec<(Isometry3<f64>, Isometry3<f64>)> = Vec::with_capacity(c.samples.len());
+    for s in &c.samples {
+        let fk = kinematics::tip(&c.model.sections, &s.tendons).expect("fk");
+        let next = match out.last() {
+            None => (c.prior, c.prior * fk),
+            Some(&(b, t)) => match s.anchored {
+                End::Bottom => (b, b * fk),
+                End::Top => (t * fk.inverse(), t),
+            },
+        };
+        out.push(next);
+    }
+    out
 }

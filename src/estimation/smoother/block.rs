@@ -19,8 +19,10 @@
 //!
 //! `H x = b` is then a forward sweep `yᵢ = Lᵢ⁻¹(bᵢ − Uᵢᵀ y_{i−1})` and a
 //! backward sweep `xᵢ = Lᵢ⁻ᵀ(yᵢ − U_{i+1} x_{i+1})`. Cost `O(N d³)`, memory
-//! `2 N d²`, exact (no fill outside the band). Blocks are stored
-//! column-major in flat buffers.
+//! `2 N d²`, exact (no fill outside the band). The factor keeps the
+//! inverses `Lᵢ⁻¹` rather than `Lᵢ`: every later use (`Uᵢ`, both sweeps,
+//! the marginals) is then a dense product, which vectorises, instead of a
+//! triangular solve. Blocks are stored column-major in flat buffers.
 //!
 //! A hand-written solver instead of faer / factrs / tiny-solver: factrs and
 //! tiny-solver offer neither marginal covariances nor an incremental mode,
@@ -105,62 +107,128 @@ impl BlockSystem {
     /// Factor `H + λ·diag(clamp(Hⱼⱼ, 1e-6, 1e32))` (λ = 0: `H` itself).
     /// Fails with the first block index whose pivot is not positive.
     pub fn factor(&self, lambda: f64) -> Result<BlockCholesky, usize> {
-        let (n, d) = (self.n, self.d);
-        let dd = d * d;
-        let mut l = self.diag.clone();
-        let mut u = self.upper.clone();
-        for i in 0..n {
+        let mut out = BlockCholesky::empty();
+        self.factor_into(lambda, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`BlockSystem::factor`] into `out`, reusing its buffers.
+    pub fn factor_into(&self, lambda: f64, out: &mut BlockCholesky) -> Result<(), usize> {
+        let len = self.n * self.d * self.d;
+        out.n = self.n;
+        out.d = self.d;
+        out.linv.resize(len, 0.0);
+        out.u.resize(len, 0.0);
+        match self.d {
+            12 => self.factor_fixed::<12>(lambda, out),
+            18 => self.factor_fixed::<18>(lambda, out),
+            _ => self.factor_slices(lambda, out),
+        }
+    }
+
+    /// The block recursion with fixed-size kernels (the layouts' sizes).
+    fn factor_fixed<const D: usize>(
+        &self,
+        lambda: f64,
+        out: &mut BlockCholesky,
+    ) -> Result<(), usize> {
+        let dd = D * D;
+        for i in 0..self.n {
+            let mut s = *fixed::block::<D>(&self.diag[i * dd..(i + 1) * dd]);
             if lambda > 0.0 {
-                let blk = &mut l[i * dd..(i + 1) * dd];
-                for j in 0..d {
-                    let h = self.diag[i * dd + j * d + j];
-                    blk[j * d + j] += lambda * h.clamp(1e-6, 1e32);
+                for (j, col) in s.iter_mut().enumerate() {
+                    col[j] += lambda * col[j].clamp(1e-6, 1e32);
                 }
             }
+            let (done, rest) = out.linv.split_at_mut(i * dd);
             if i > 0 {
-                let (prev, cur) = l.split_at_mut(i * dd);
-                let lp = &prev[(i - 1) * dd..];
-                let ui = &mut u[i * dd..(i + 1) * dd];
-                // Uᵢ = L_{i−1}⁻¹ Eᵢ, column by column
-                for col in ui.chunks_exact_mut(d) {
-                    forward(lp, d, col);
+                // Uᵢ = L_{i−1}⁻¹ Eᵢ; Sᵢ = Dᵢ − Uᵢᵀ Uᵢ
+                let lp = fixed::block::<D>(&done[(i - 1) * dd..]);
+                let e = fixed::block::<D>(&self.upper[i * dd..(i + 1) * dd]);
+                let u = fixed::block_mut::<D>(&mut out.u[i * dd..(i + 1) * dd]);
+                fixed::mul_lower(lp, e, u);
+                fixed::sub_ata_lower(&mut s, u);
+            }
+            if !fixed::cholesky(&mut s) {
+                return Err(i);
+            }
+            fixed::invert_lower(&s, fixed::block_mut::<D>(&mut rest[..dd]));
+        }
+        Ok(())
+    }
+
+    /// The block recursion on column-major slices (any block size).
+    fn factor_slices(&self, lambda: f64, out: &mut BlockCholesky) -> Result<(), usize> {
+        let (n, d) = (self.n, self.d);
+        let dd = d * d;
+        let mut s = vec![0.0; dd];
+        for i in 0..n {
+            s.copy_from_slice(&self.diag[i * dd..(i + 1) * dd]);
+            if lambda > 0.0 {
+                for j in 0..d {
+                    s[j * d + j] += lambda * s[j * d + j].clamp(1e-6, 1e32);
                 }
-                // Dᵢ − Uᵢᵀ Uᵢ (lower triangle suffices)
-                let di = &mut cur[..dd];
+            }
+            let (done, rest) = out.linv.split_at_mut(i * dd);
+            if i > 0 {
+                let lp = &done[(i - 1) * dd..];
+                let ui = &mut out.u[i * dd..(i + 1) * dd];
+                let e = &self.upper[i * dd..(i + 1) * dd];
+                // Uᵢ = L_{i−1}⁻¹ Eᵢ, column by column
                 for c in 0..d {
-                    let uc = &ui[c * d..(c + 1) * d];
+                    for r in 0..d {
+                        ui[c * d + r] = (0..=r).map(|k| lp[k * d + r] * e[c * d + k]).sum();
+                    }
+                }
+                for c in 0..d {
                     for r in c..d {
-                        let ur = &ui[r * d..(r + 1) * d];
-                        di[c * d + r] -= dot(ur, uc);
+                        s[c * d + r] -= dot(&ui[r * d..(r + 1) * d], &ui[c * d..(c + 1) * d]);
                     }
                 }
             }
-            if !cholesky_in_place(&mut l[i * dd..(i + 1) * dd], d) {
+            if !cholesky_in_place(&mut s, d) {
                 return Err(i);
             }
+            let li = &mut rest[..dd];
+            li.fill(0.0);
+            for j in 0..d {
+                li[j * d + j] = 1.0;
+                forward(&s, d, &mut li[j * d..(j + 1) * d]);
+            }
         }
-        Ok(BlockCholesky { n, d, l, u })
+        Ok(())
     }
 }
 
-/// The factor `H = L Lᵀ` of a [`BlockSystem`] (module docs).
+/// The factor `H = L Lᵀ` of a [`BlockSystem`] (module docs), holding the
+/// inverse diagonal blocks `Lᵢ⁻¹`.
 #[derive(Debug, Clone)]
 pub struct BlockCholesky {
     /// Number of blocks.
     pub n: usize,
     /// Block size.
     pub d: usize,
-    /// `Lᵢ`, lower triangular (upper part zero), column-major.
-    pub l: Vec<f64>,
+    /// `Lᵢ⁻¹`, lower triangular (upper part zero), column-major.
+    pub linv: Vec<f64>,
     /// `Uᵢ = L_{i−1}⁻¹ Eᵢ` (`U₀` unused).
     pub u: Vec<f64>,
 }
 
 impl BlockCholesky {
-    /// `Lᵢ`.
-    pub fn l_block(&self, i: usize) -> &[f64] {
+    /// An empty factor (for [`BlockSystem::factor_into`]).
+    pub fn empty() -> Self {
+        BlockCholesky {
+            n: 0,
+            d: 0,
+            linv: Vec::new(),
+            u: Vec::new(),
+        }
+    }
+
+    /// `Lᵢ⁻¹`.
+    pub fn linv_block(&self, i: usize) -> &[f64] {
         let dd = self.d * self.d;
-        &self.l[i * dd..(i + 1) * dd]
+        &self.linv[i * dd..(i + 1) * dd]
     }
 
     /// `Uᵢ`.
@@ -171,7 +239,59 @@ impl BlockCholesky {
 
     /// Solve `H x = b` in place (`b` has `N d` entries).
     pub fn solve_in_place(&self, b: &mut [f64]) {
+        match self.d {
+            12 => self.solve_fixed::<12>(b),
+            18 => self.solve_fixed::<18>(b),
+            _ => self.solve_slices(b),
+        }
+    }
+
+    fn solve_fixed<const D: usize>(&self, b: &mut [f64]) {
+        let dd = D * D;
+        let n = self.n;
+        let (vecs, _) = b.as_chunks_mut::<D>();
+        let mut prev = [0.0; D];
+        for (i, v) in vecs.iter_mut().enumerate().take(n) {
+            if i > 0 {
+                let ui = fixed::block::<D>(&self.u[i * dd..(i + 1) * dd]);
+                for (vc, uc) in v.iter_mut().zip(ui.iter()) {
+                    *vc -= fixed::dot(uc, &prev);
+                }
+            }
+            let li = fixed::block::<D>(&self.linv[i * dd..(i + 1) * dd]);
+            prev = fixed::mul_vec(li, v);
+            *v = prev;
+        }
+        let mut next = [0.0; D];
+        for i in (0..n).rev() {
+            let v = &mut vecs[i];
+            if i + 1 < n {
+                let un = fixed::block::<D>(&self.u[(i + 1) * dd..(i + 2) * dd]);
+                for (uc, xc) in un.iter().zip(next.iter()) {
+                    fixed::axpy(v, -xc, uc);
+                }
+            }
+            let li = fixed::block::<D>(&self.linv[i * dd..(i + 1) * dd]);
+            for (c, lc) in li.iter().enumerate() {
+                next[c] = fixed::dot(lc, v);
+            }
+            *v = next;
+        }
+    }
+
+    fn solve_slices(&self, b: &mut [f64]) {
         let d = self.d;
+        let mut tmp = vec![0.0; d];
+        let mul = |l: &[f64], x: &mut [f64], tmp: &mut [f64], transpose: bool| {
+            for (r, t) in tmp.iter_mut().enumerate() {
+                *t = if transpose {
+                    dot(&l[r * d..(r + 1) * d], x)
+                } else {
+                    (0..d).map(|k| l[k * d + r] * x[k]).sum()
+                };
+            }
+            x.copy_from_slice(tmp);
+        };
         for i in 0..self.n {
             if i > 0 {
                 let (prev, cur) = b.split_at_mut(i * d);
@@ -181,7 +301,12 @@ impl BlockCholesky {
                     *bc -= dot(&ui[c * d..(c + 1) * d], y);
                 }
             }
-            forward(self.l_block(i), d, &mut b[i * d..(i + 1) * d]);
+            mul(
+                self.linv_block(i),
+                &mut b[i * d..(i + 1) * d],
+                &mut tmp,
+                false,
+            );
         }
         for i in (0..self.n).rev() {
             if i + 1 < self.n {
@@ -190,26 +315,29 @@ impl BlockCholesky {
                 let un = self.u_block(i + 1);
                 let yi = &mut cur[i * d..];
                 for (c, xc) in x.iter().enumerate() {
-                    let col = &un[c * d..(c + 1) * d];
-                    for (yr, ur) in yi.iter_mut().zip(col) {
+                    for (yr, ur) in yi.iter_mut().zip(&un[c * d..(c + 1) * d]) {
                         *yr -= ur * xc;
                     }
                 }
             }
-            backward(self.l_block(i), d, &mut b[i * d..(i + 1) * d]);
+            mul(
+                self.linv_block(i),
+                &mut b[i * d..(i + 1) * d],
+                &mut tmp,
+                true,
+            );
         }
     }
 
-    /// `log det H = 2 Σ log diag(L)`.
+    /// `log det H = −2 Σ log diag(L⁻¹)`.
     pub fn log_det(&self) -> f64 {
         let d = self.d;
-        (0..self.n)
+        -2.0 * (0..self.n)
             .map(|i| {
-                let l = self.l_block(i);
+                let l = self.linv_block(i);
                 (0..d).map(|j| l[j * d + j].ln()).sum::<f64>()
             })
             .sum::<f64>()
-            * 2.0
     }
 }
 
@@ -267,6 +395,118 @@ pub fn backward(l: &[f64], d: usize, x: &mut [f64]) {
             s -= col[i] * x[i];
         }
         x[j] = s / col[j];
+    }
+}
+
+/// Kernels on `D × D` column-major blocks held as `[[f64; D]; D]`
+/// (`a[column][row]`): constant sizes let the compiler unroll and
+/// vectorise the contiguous column operations.
+pub(crate) mod fixed {
+    /// A `D × D` block viewed as its columns (`s.len()` must be ≥ `D²`).
+    pub fn block<const D: usize>(s: &[f64]) -> &[[f64; D]; D] {
+        let (cols, _) = s.as_chunks::<D>();
+        <&[[f64; D]; D]>::try_from(&cols[..D]).expect("block of D² entries")
+    }
+
+    /// Mutable [`block`].
+    pub fn block_mut<const D: usize>(s: &mut [f64]) -> &mut [[f64; D]; D] {
+        let (cols, _) = s.as_chunks_mut::<D>();
+        <&mut [[f64; D]; D]>::try_from(&mut cols[..D]).expect("block of D² entries")
+    }
+
+    /// `Σ aᵢ bᵢ`, with four partial sums (a single running sum is a
+    /// serial dependency chain the compiler may not reorder).
+    #[inline(always)]
+    pub fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+        let mut s = [0.0; 4];
+        for i in 0..D {
+            s[i % 4] += a[i] * b[i];
+        }
+        (s[0] + s[1]) + (s[2] + s[3])
+    }
+
+    /// `y ← y + α x`.
+    #[inline(always)]
+    pub fn axpy<const D: usize>(y: &mut [f64; D], alpha: f64, x: &[f64; D]) {
+        for i in 0..D {
+            y[i] += alpha * x[i];
+        }
+    }
+
+    /// `A x`.
+    #[inline(always)]
+    pub fn mul_vec<const D: usize>(a: &[[f64; D]; D], x: &[f64; D]) -> [f64; D] {
+        let mut y = [0.0; D];
+        for (ac, xc) in a.iter().zip(x.iter()) {
+            axpy(&mut y, *xc, ac);
+        }
+        y
+    }
+
+    /// `C = L B` for a lower-triangular `L` (stored with zeros above).
+    pub fn mul_lower<const D: usize>(l: &[[f64; D]; D], b: &[[f64; D]; D], c: &mut [[f64; D]; D]) {
+        for (cc, bc) in c.iter_mut().zip(b.iter()) {
+            *cc = mul_vec(l, bc);
+        }
+    }
+
+    /// In-place lower Cholesky (reads the lower triangle, zeroes the upper);
+    /// false when a pivot is not positive.
+    pub fn cholesky<const D: usize>(a: &mut [[f64; D]; D]) -> bool {
+        for j in 0..D {
+            let (left, right) = a.split_at_mut(j);
+            let cj = &mut right[0];
+            for ck in left.iter() {
+                let ljk = ck[j];
+                for i in j..D {
+                    cj[i] -= ck[i] * ljk;
+                }
+            }
+            let p = cj[j];
+            if !(p > 0.0 && p.is_finite()) {
+                return false;
+            }
+            let l = p.sqrt();
+            let inv = 1.0 / l;
+            cj[j] = l;
+            for v in cj[j + 1..].iter_mut() {
+                *v *= inv;
+            }
+            for v in cj[..j].iter_mut() {
+                *v = 0.0;
+            }
+        }
+        true
+    }
+
+    /// `out = L⁻¹` for a lower-triangular `L`: column `j` solves
+    /// `L x = eⱼ` by column-oriented forward substitution (axpy updates).
+    pub fn invert_lower<const D: usize>(l: &[[f64; D]; D], out: &mut [[f64; D]; D]) {
+        let mut inv_diag = [0.0; D];
+        for (j, v) in inv_diag.iter_mut().enumerate() {
+            *v = 1.0 / l[j][j];
+        }
+        for (j, x) in out.iter_mut().enumerate() {
+            *x = [0.0; D];
+            x[j] = 1.0;
+            for m in j..D {
+                let xm = x[m] * inv_diag[m];
+                x[m] = xm;
+                let col = &l[m];
+                for k in m + 1..D {
+                    x[k] -= col[k] * xm;
+                }
+            }
+        }
+    }
+
+    /// Lower triangle of `S ← S − UᵀU`.
+    pub fn sub_ata_lower<const D: usize>(s: &mut [[f64; D]; D], u: &[[f64; D]; D]) {
+        for c in 0..D {
+            for r in c..D {
+                s[c][r] -= dot(&u[r], &u[c]);
+            }
+        }
     }
 }
 
@@ -332,6 +572,38 @@ mod tests {
                 .sum()
                 * 2.0;
             assert!((f.log_det() - ld).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn fixed_size_and_slice_kernels_agree() {
+        for d in [12, 18] {
+            let s = random_system(6, d, 40 + d as u64);
+            let mut fast = BlockCholesky::empty();
+            s.factor_into(0.1, &mut fast).unwrap();
+            let mut slow = BlockCholesky {
+                n: 6,
+                d,
+                linv: vec![0.0; 6 * d * d],
+                u: vec![0.0; 6 * d * d],
+            };
+            s.factor_slices(0.1, &mut slow).unwrap();
+            assert!(
+                fast.linv
+                    .iter()
+                    .zip(&slow.linv)
+                    .all(|(a, b)| (a - b).abs() < 1e-10)
+            );
+            assert!(
+                fast.u[d * d..]
+                    .iter()
+                    .zip(&slow.u[d * d..])
+                    .all(|(a, b)| (a - b).abs() < 1e-10)
+            );
+            let (mut x, mut y) = (s.rhs.clone(), s.rhs.clone());
+            fast.solve_in_place(&mut x);
+            slow.solve_slices(&mut y);
+            assert!(x.iter().zip(&y).all(|(a, b)| (a - b).abs() < 1e-10));
         }
     }
 

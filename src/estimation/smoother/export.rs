@@ -320,7 +320,13 @@ fn quat(q: [f64; 4], what: &str) -> Result<UnitQuaternion<f64>, SmootherError> {
             "{what}: quaternion {q:?} must be finite and of unit norm"
         )));
     }
-    Ok(UnitQuaternion::from_quaternion(raw))
+    // keep a quaternion that is unit to working precision bit for bit, so
+    // that an export → import round trip is exact
+    Ok(if (n - 1.0).abs() <= 4.0 * f64::EPSILON {
+        UnitQuaternion::new_unchecked(raw)
+    } else {
+        UnitQuaternion::from_quaternion(raw)
+    })
 }
 
 fn pose_from(p: &PoseJson, what: &str) -> Result<Isometry3<f64>, SmootherError> {

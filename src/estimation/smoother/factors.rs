@@ -137,6 +137,9 @@ pub struct Factor {
     pub robust: Robust,
 }
 
+/// Up to three `(key, 6 × 6 block)` pairs.
+pub type JacobianBlocks = [Option<(Key, Matrix6<f64>)>; 3];
+
 /// One factor linearised at some values: whitened, robust-weighted
 /// residual `√w r̃` and Jacobian blocks `√w L⁻¹ J` (rows beyond `dim` zero;
 /// bias blocks use the first 3 columns).
@@ -147,9 +150,20 @@ pub struct Linearized {
     /// `√w L⁻¹ r`.
     pub r: Vector6<f64>,
     /// Up to three `(key, √w L⁻¹ ∂r/∂ξ)` blocks.
-    pub blocks: [Option<(Key, Matrix6<f64>)>; 3],
+    pub blocks: JacobianBlocks,
     /// `ρ(‖L⁻¹ r‖)`.
     pub loss: f64,
+}
+
+/// Keys and Jacobian blocks of one factor, filled in place by
+/// [`Factor::raw_into`] (bias blocks use the first 3 columns, rows beyond
+/// the residual dimension are zero).
+#[derive(Debug, Clone, Default)]
+pub struct Jacobians {
+    /// The keys, in [`Factor::keys`] order.
+    pub keys: [Option<Key>; 3],
+    /// `∂r/∂ξ` per key.
+    pub blocks: [Matrix6<f64>; 3],
 }
 
 /// Residual dimension of a factor kind.
@@ -284,29 +298,44 @@ impl Factor {
         &self,
         values: &Values,
         pipe: Option<&Pipe>,
-    ) -> Option<(Vector6<f64>, [Option<(Key, Matrix6<f64>)>; 3])> {
+    ) -> Option<(Vector6<f64>, JacobianBlocks)> {
+        let mut jac = Jacobians::default();
+        let r = self.raw_into(values, pipe, &mut jac)?;
+        let pick = |i: usize| jac.keys[i].map(|k| (k, jac.blocks[i]));
+        Some((r, [pick(0), pick(1), pick(2)]))
+    }
+
+    /// [`Factor::raw`] writing the Jacobians into `jac` (no allocation, no
+    /// large return values: the hot path of the linearisation).
+    pub fn raw_into(
+        &self,
+        values: &Values,
+        pipe: Option<&Pipe>,
+        jac: &mut Jacobians,
+    ) -> Option<Vector6<f64>> {
         let pose = |k: &PoseKey| values.pose(k);
-        Some(match &self.kind {
+        let mut set = |i: usize, k: Key, j: Matrix6<f64>| {
+            jac.keys[i] = Some(k);
+            jac.blocks[i] = j;
+        };
+        let r = match &self.kind {
             FactorKind::PriorPose { key, measured } => {
                 let (r, j) = prior_pose(pose(key)?, measured);
-                (r, [Some((Key::Pose(*key), j)), None, None])
+                set(0, Key::Pose(*key), j);
+                r
             }
             FactorKind::BetweenPose {
                 from, to, measured, ..
             } => {
                 let (r, ji, jj) = between_pose(pose(from)?, pose(to)?, measured);
-                (
-                    r,
-                    [
-                        Some((Key::Pose(*from), ji)),
-                        Some((Key::Pose(*to), jj)),
-                        None,
-                    ],
-                )
+                set(0, Key::Pose(*from), ji);
+                set(1, Key::Pose(*to), jj);
+                r
             }
             FactorKind::Rotation { key, measured } => {
                 let (r, j) = rotation(pose(key)?, measured);
-                (pad3(&r), [Some((Key::Pose(*key), pad33(&j))), None, None])
+                set(0, Key::Pose(*key), pad33(&j));
+                pad3(&r)
             }
             FactorKind::Gyro {
                 from,
@@ -316,36 +345,21 @@ impl Factor {
                 dt,
             } => {
                 let (r, ji, jj, jb) = gyro(pose(from)?, pose(to)?, values.bias(bias)?, omega, *dt);
-                (
-                    pad3(&r),
-                    [
-                        Some((Key::Pose(*from), pad33(&ji))),
-                        Some((Key::Pose(*to), pad33(&jj))),
-                        Some((Key::Bias(*bias), pad33(&jb))),
-                    ],
-                )
+                set(0, Key::Pose(*from), pad33(&ji));
+                set(1, Key::Pose(*to), pad33(&jj));
+                set(2, Key::Bias(*bias), pad33(&jb));
+                pad3(&r)
             }
             FactorKind::PriorBias { key, measured } => {
                 let r = values.bias(key)? - measured;
-                (
-                    pad3(&r),
-                    [
-                        Some((Key::Bias(*key), pad33(&Matrix3::identity()))),
-                        None,
-                        None,
-                    ],
-                )
+                set(0, Key::Bias(*key), pad33(&Matrix3::identity()));
+                pad3(&r)
             }
             FactorKind::BiasWalk { from, to } => {
                 let r = values.bias(to)? - values.bias(from)?;
-                (
-                    pad3(&r),
-                    [
-                        Some((Key::Bias(*from), pad33(&-Matrix3::identity()))),
-                        Some((Key::Bias(*to), pad33(&Matrix3::identity()))),
-                        None,
-                    ],
-                )
+                set(0, Key::Bias(*from), pad33(&-Matrix3::identity()));
+                set(1, Key::Bias(*to), pad33(&Matrix3::identity()));
+                pad3(&r)
             }
             FactorKind::Wall { key, distance } => {
                 let (r, j) = wall(pose(key)?, pipe?, *distance);
@@ -353,9 +367,54 @@ impl Factor {
                 for c in 0..3 {
                     jm[(0, 3 + c)] = j[c];
                 }
-                (
-                    Vector6::new(r, 0.0, 0.0, 0.0, 0.0, 0.0),
-                    [Some((Key::Pose(*key), jm)), None, None],
+                set(0, Key::Pose(*key), jm);
+                Vector6::new(r, 0.0, 0.0, 0.0, 0.0, 0.0)
+            }
+        };
+        let n = match &self.kind {
+            FactorKind::Gyro { .. } => 3,
+            FactorKind::BetweenPose { .. } | FactorKind::BiasWalk { .. } => 2,
+            _ => 1,
+        };
+        for k in jac.keys.iter_mut().skip(n) {
+            *k = None;
+        }
+        Some(r)
+    }
+
+    /// The unwhitened residual alone (no Jacobians; what the cost needs).
+    pub fn residual(&self, values: &Values, pipe: Option<&Pipe>) -> Option<Vector6<f64>> {
+        let pose = |k: &PoseKey| values.pose(k);
+        Some(match &self.kind {
+            FactorKind::PriorPose { key, measured } => se3::log(&(measured.inverse() * pose(key)?)),
+            FactorKind::BetweenPose {
+                from, to, measured, ..
+            } => se3::log(&(measured.inverse() * (pose(from)?.inverse() * pose(to)?))),
+            FactorKind::Rotation { key, measured } => {
+                pad3(&log_so3(&(measured.inverse() * pose(key)?.rotation)))
+            }
+            FactorKind::Gyro {
+                from,
+                to,
+                bias,
+                omega,
+                dt,
+            } => {
+                let theta = (omega - values.bias(bias)?) * *dt;
+                let delta = pose(from)?.rotation.inverse() * pose(to)?.rotation;
+                pad3(&log_so3(&(exp_so3(&theta).inverse() * delta)))
+            }
+            FactorKind::PriorBias { key, measured } => pad3(&(values.bias(key)? - measured)),
+            FactorKind::BiasWalk { from, to } => pad3(&(values.bias(to)? - values.bias(from)?)),
+            FactorKind::Wall { key, distance } => {
+                let p = Point3::from(pose(key)?.translation.vector);
+                Vector6::new(
+                    pipe?.closest(&p).distance - distance,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
                 )
             }
         })
@@ -363,31 +422,47 @@ impl Factor {
 
     /// Whitened, robust-weighted linearisation (see [`Linearized`]).
     pub fn linearize(&self, values: &Values, pipe: Option<&Pipe>) -> Option<Linearized> {
-        let (r, mut blocks) = self.raw(values, pipe)?;
-        let rw = self.noise.whiten(&r);
-        let e = rw.norm();
-        let loss = self.robust.loss(e);
-        let s = self.robust.weight(e).sqrt();
-        for (_, j) in blocks.iter_mut().flatten() {
-            *j = self.noise.whiten_jacobian(j) * s;
-        }
+        let mut jac = Jacobians::default();
+        let (r, loss) = self.linearize_into(values, pipe, &mut jac)?;
+        let pick = |i: usize| jac.keys[i].map(|k| (k, jac.blocks[i]));
         Some(Linearized {
             dim: self.noise.dim(),
-            r: rw * s,
-            blocks,
+            r,
+            blocks: [pick(0), pick(1), pick(2)],
             loss,
         })
     }
 
+    /// [`Factor::linearize`] in place: `jac` receives `√w L⁻¹ J`; returns
+    /// `(√w L⁻¹ r, ρ)`.
+    pub fn linearize_into(
+        &self,
+        values: &Values,
+        pipe: Option<&Pipe>,
+        jac: &mut Jacobians,
+    ) -> Option<(Vector6<f64>, f64)> {
+        let r = self.raw_into(values, pipe, jac)?;
+        let rw = self.noise.whiten(&r);
+        let e = rw.norm();
+        let loss = self.robust.loss(e);
+        let s = self.robust.weight(e).sqrt();
+        for (k, j) in jac.keys.iter().zip(jac.blocks.iter_mut()) {
+            if k.is_some() {
+                *j = self.noise.whiten_jacobian(j) * s;
+            }
+        }
+        Some((rw * s, loss))
+    }
+
     /// `ρ(‖L⁻¹ r‖)` at `values`.
     pub fn loss(&self, values: &Values, pipe: Option<&Pipe>) -> Option<f64> {
-        let (r, _) = self.raw(values, pipe)?;
+        let r = self.residual(values, pipe)?;
         Some(self.robust.loss(self.noise.whiten(&r).norm()))
     }
 
     /// The whitened residual `L⁻¹ r` (no robust weight), `dim` entries.
     pub fn whitened(&self, values: &Values, pipe: Option<&Pipe>) -> Option<Vec<f64>> {
-        let (r, _) = self.raw(values, pipe)?;
+        let r = self.residual(values, pipe)?;
         Some(self.noise.whiten(&r).as_slice()[..self.noise.dim()].to_vec())
     }
 }
@@ -572,6 +647,77 @@ mod tests {
                     assert!((n[(0, 3 + c)] - j[c]).abs() < 1e-8, "{n:?} {j:?}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn residual_alone_equals_the_linearised_residual() {
+        let (xi, xj, z) = poses().remove(0);
+        let mut st = super::super::variables::SampleState::new(xi, xj);
+        st.bias_bottom = Vector3::new(0.01, -0.02, 0.03);
+        let v = Values {
+            layout: super::super::variables::Layout { bias: true },
+            samples: vec![st, super::super::variables::SampleState::new(xj, xi)],
+        };
+        let pipe = pipes().remove(1);
+        let kinds = vec![
+            FactorKind::PriorPose {
+                key: PoseKey::new(End::Top, 1),
+                measured: z,
+            },
+            FactorKind::BetweenPose {
+                role: BetweenRole::Anchor,
+                from: PoseKey::new(End::Bottom, 0),
+                to: PoseKey::new(End::Bottom, 1),
+                measured: z,
+            },
+            FactorKind::Rotation {
+                key: PoseKey::new(End::Bottom, 0),
+                measured: z.rotation,
+            },
+            FactorKind::Gyro {
+                from: PoseKey::new(End::Bottom, 0),
+                to: PoseKey::new(End::Bottom, 1),
+                bias: BiasKey {
+                    disk: End::Bottom,
+                    sample: 0,
+                },
+                omega: Vector3::new(0.3, 0.1, -0.2),
+                dt: 0.1,
+            },
+            FactorKind::PriorBias {
+                key: BiasKey {
+                    disk: End::Bottom,
+                    sample: 0,
+                },
+                measured: Vector3::new(0.1, 0.0, 0.0),
+            },
+            FactorKind::BiasWalk {
+                from: BiasKey {
+                    disk: End::Bottom,
+                    sample: 0,
+                },
+                to: BiasKey {
+                    disk: End::Top,
+                    sample: 1,
+                },
+            },
+            FactorKind::Wall {
+                key: PoseKey::new(End::Top, 0),
+                distance: 0.02,
+            },
+        ];
+        for kind in kinds {
+            let m = residual_dim(&kind);
+            let f = Factor {
+                kind,
+                noise: Gaussian::isotropic(m, 0.1).unwrap(),
+                robust: Robust::None,
+            };
+            let a = f.residual(&v, Some(&pipe)).unwrap();
+            let b = f.raw(&v, Some(&pipe)).unwrap().0;
+            assert!((a - b).amax() < 1e-15, "{:?}", f.kind);
+            assert!(a.amax() > 0.0);
         }
     }
 

@@ -157,8 +157,10 @@ impl FixedLag {
                 };
                 self.skipped += skipped;
                 let (values, factors, _) = w.parts_mut();
-                let last = values.samples[i - 1];
-                values.samples.push(predict(&last, sample.anchored, &fk));
+                // warm start: the previous sample is already an estimate, so
+                // no IMU re-seeding at a switch (pass "no switch")
+                let next = predict(&mut values.samples[i - 1], sample.anchored, sample, &fk);
+                values.samples.push(next);
                 factors.extend(new);
                 w
             }

@@ -23,15 +23,18 @@
 //! floor covers model mismatch and keeps `Σ` positive definite when
 //! `3N < 6`.
 //!
-//! **Initial values** are dead reckoning (the `model_only` estimate):
+//! **Initial values** are IMU-aided dead reckoning ([`predict`]):
 //! `B(0)` = the prior, `T(0) = B(0) FK(u₀)`; then the anchored disk keeps
 //! its pose and the free one follows the coupling (`T = B FK(u)` or
-//! `B = T FK(u)⁻¹`).
+//! `B = T FK(u)⁻¹`), except that a disk becoming the anchor takes its IMU
+//! orientation. (Plain dead reckoning lets the orientation drift by
+//! several degrees over a climb; the long chain then makes the first
+//! Gauss–Newton steps far from quadratic.)
 
-use nalgebra::{DMatrix, DVector, Isometry3};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Vector6};
 
 use super::block::BlockSystem;
-use super::factors::{BetweenRole, Factor, FactorKind, Linearized, residual_dim};
+use super::factors::{BetweenRole, Factor, FactorKind, Jacobians, residual_dim};
 use super::marginals::Marginals;
 use super::noise::Gaussian;
 use super::robust::Robust;
@@ -371,10 +374,11 @@ pub(crate) fn linearize_into(
     let layout = values.layout;
     let d = layout.dim();
     let mut cost = 0.0;
+    let mut jac = Jacobians::default();
     for f in factors {
-        if let Some(lin) = f.linearize(values, pipe) {
-            cost += lin.loss;
-            accumulate(sys, layout, &lin);
+        if let Some((r, loss)) = f.linearize_into(values, pipe, &mut jac) {
+            cost += loss;
+            accumulate(sys, layout, f.noise.dim(), &r, &jac);
         }
     }
     if let Some(m) = marginal {
@@ -391,38 +395,91 @@ pub(crate) fn linearize_into(
     cost
 }
 
-/// Add one linearised factor into the block system.
-fn accumulate(sys: &mut BlockSystem, layout: Layout, lin: &Linearized) {
+/// Add one linearised factor into the block system: `J̃ₐᵀ r̃` into the
+/// gradient, `J̃ₐᵀ J̃_b` into the diagonal block (same sample) or the upper
+/// block `E` (consecutive samples). Residuals of dimension ≤ 3 use only the
+/// first three Jacobian rows.
+fn accumulate(
+    sys: &mut BlockSystem,
+    layout: Layout,
+    dim: usize,
+    r: &Vector6<f64>,
+    jac: &Jacobians,
+) {
+    if dim <= 3 {
+        let r3 = r.fixed_rows::<3>(0);
+        accumulate_rows(
+            sys,
+            layout,
+            jac,
+            |j: &Matrix6<f64>| j.fixed_rows::<3>(0).tr_mul(&r3),
+            |a, b| a.fixed_rows::<3>(0).tr_mul(&b.fixed_rows::<3>(0)),
+        );
+    } else {
+        accumulate_rows(
+            sys,
+            layout,
+            jac,
+            |j: &Matrix6<f64>| j.tr_mul(r),
+            |a, b| a.tr_mul(b),
+        );
+    }
+}
+
+fn accumulate_rows(
+    sys: &mut BlockSystem,
+    layout: Layout,
+    jac: &Jacobians,
+    grad: impl Fn(&Matrix6<f64>) -> Vector6<f64>,
+    prod: impl Fn(&Matrix6<f64>, &Matrix6<f64>) -> Matrix6<f64>,
+) {
     let d = layout.dim();
     let dd = d * d;
-    let m = lin.dim;
     let slot = |k: &Key| (k.sample(), layout.offset(k).unwrap_or(0), k.dim());
-    for (ka, ja) in lin.blocks.iter().flatten() {
+    for (a, (ka, ja)) in jac.keys.iter().zip(&jac.blocks).enumerate() {
+        let Some(ka) = ka else { continue };
         let (sa, oa, wa) = slot(ka);
-        for p in 0..wa {
-            let mut acc = 0.0;
-            for row in 0..m {
-                acc += ja[(row, p)] * lin.r[row];
-            }
-            sys.rhs[sa * d + oa + p] += acc;
+        let g = grad(ja);
+        for (dst, v) in sys.rhs[sa * d + oa..sa * d + oa + wa]
+            .iter_mut()
+            .zip(g.iter())
+        {
+            *dst += v;
         }
-        for (kb, jb) in lin.blocks.iter().flatten() {
+        // pairs (a, b) with b ≥ a; a same-sample pair also fills its mirror
+        for (kb, jb) in jac.keys.iter().zip(&jac.blocks).skip(a) {
+            let Some(kb) = kb else { continue };
             let (sb, ob, wb) = slot(kb);
-            let buf = if sa == sb {
-                &mut sys.diag[sb * dd..(sb + 1) * dd]
-            } else if sa + 1 == sb {
-                &mut sys.upper[sb * dd..(sb + 1) * dd]
-            } else {
-                continue;
-            };
-            for q in 0..wb {
-                for p in 0..wa {
-                    let mut acc = 0.0;
-                    for row in 0..m {
-                        acc += ja[(row, p)] * jb[(row, q)];
+            let p = prod(ja, jb);
+            let add =
+                |buf: &mut [f64], (o1, w1): (usize, usize), (o2, w2): (usize, usize), tr: bool| {
+                    for q in 0..w2 {
+                        let col = &mut buf[(o2 + q) * d + o1..(o2 + q) * d + o1 + w1];
+                        for (r, dst) in col.iter_mut().enumerate() {
+                            *dst += if tr { p[(q, r)] } else { p[(r, q)] };
+                        }
                     }
-                    buf[(ob + q) * d + oa + p] += acc;
+                };
+            if sa == sb {
+                let buf = &mut sys.diag[sb * dd..(sb + 1) * dd];
+                add(buf, (oa, wa), (ob, wb), false);
+                if oa != ob {
+                    add(buf, (ob, wb), (oa, wa), true);
                 }
+            } else if sa + 1 == sb {
+                add(
+                    &mut sys.upper[sb * dd..(sb + 1) * dd],
+                    (oa, wa),
+                    (ob, wb),
+                    false,
+                );
+            } else if sb + 1 == sa {
+                add(
+                    &mut sys.upper[sa * dd..(sa + 1) * dd],
+                    (ob, wb),
+                    (oa, wa),
+                    true,
+                );
             }
         }
     }
@@ -480,15 +537,37 @@ pub fn coupling(
     Ok((fk, Gaussian::from_covariance(&cov)?))
 }
 
-/// Dead-reckoning step: the anchored disk keeps its pose, the free one
-/// follows `FK(u)`.
-pub fn predict(prev: &SampleState, anchored: End, fk: &Isometry3<f64>) -> SampleState {
-    let mut s = *prev;
-    match anchored {
-        End::Bottom => s.top = s.bottom * fk,
-        End::Top => s.bottom = s.top * fk.inverse(),
+/// IMU-aided dead-reckoning step (the initial values): the anchored disk
+/// keeps its pose and the free one follows `FK(u)`. When the anchored end
+/// changes (`previous` is the end anchored at the previous sample), the
+/// new anchor takes its IMU orientation (if finite) at its dead-reckoned
+/// position, at this sample and, so that the anchor factor holds, in
+/// `prev`; orientation drift then does not accumulate across cycles and the
+/// first linearisation is close to the optimum.
+pub fn predict(
+    prev: &mut SampleState,
+    previous: End,
+    s: &GraphSample,
+    fk: &Isometry3<f64>,
+) -> SampleState {
+    let imu = match s.anchored {
+        End::Bottom => s.imu_bottom,
+        End::Top => s.imu_top,
+    };
+    if s.anchored != previous
+        && let Some(q) = imu.filter(finite_quat)
+    {
+        match s.anchored {
+            End::Bottom => prev.bottom.rotation = q,
+            End::Top => prev.top.rotation = q,
+        }
     }
-    s
+    let mut out = *prev;
+    match s.anchored {
+        End::Bottom => out.top = out.bottom * fk,
+        End::Top => out.bottom = out.top * fk.inverse(),
+    }
+    out
 }
 
 fn finite_quat(q: &nalgebra::UnitQuaternion<f64>) -> bool {
@@ -697,9 +776,9 @@ pub fn build_graph(
     let mut states: Vec<SampleState> = Vec::with_capacity(samples.len());
     for (i, s) in samples.iter().enumerate() {
         let (fk, _) = append_sample(&ctx, i, s, &mut factors)?;
-        let state = match states.last() {
+        let state = match states.last_mut() {
             None => SampleState::new(*prior, prior * fk),
-            Some(prev) => predict(prev, s.anchored, &fk),
+            Some(prev) => predict(prev, samples[i - 1].anchored, s, &fk),
         };
         states.push(state);
     }

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6};
 
-use super::block::{BlockCholesky, backward};
+use super::block::{BlockCholesky, dot, fixed};
 use super::variables::Layout;
 
 /// Marginal covariances of every sample's block.
@@ -31,33 +31,17 @@ pub struct Marginals {
     blocks: Vec<f64>,
 }
 
-/// `(L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹` of a column-major lower-triangular block.
-fn inv_llt(l: &[f64], d: usize) -> Vec<f64> {
-    // columns of L⁻ᵀ L⁻¹: solve L y = eⱼ, then Lᵀ x = y
+/// `(L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹` from `L⁻¹` (column-major `d × d`).
+fn inv_llt(linv: &[f64], d: usize) -> Vec<f64> {
     let mut out = vec![0.0; d * d];
-    for j in 0..d {
-        let col = &mut out[j * d..(j + 1) * d];
-        col[j] = 1.0;
-        super::block::forward(l, d, col);
-        backward(l, d, col);
-    }
-    out
-}
-
-/// `C = A B` for column-major `d × d` blocks.
-fn matmul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
-    let mut c = vec![0.0; d * d];
-    for j in 0..d {
-        for k in 0..d {
-            let bkj = b[j * d + k];
-            if bkj != 0.0 {
-                for i in 0..d {
-                    c[j * d + i] += a[k * d + i] * bkj;
-                }
-            }
+    for c in 0..d {
+        for r in c..d {
+            let v = dot(&linv[r * d..(r + 1) * d], &linv[c * d..(c + 1) * d]);
+            out[c * d + r] = v;
+            out[r * d + c] = v;
         }
     }
-    c
+    out
 }
 
 /// Covariance of the last block only, `(L_{N−1} L_{N−1}ᵀ)⁻¹`
@@ -66,51 +50,129 @@ pub fn last_block(f: &BlockCholesky) -> Vec<f64> {
     if f.n == 0 {
         return Vec::new();
     }
-    inv_llt(f.l_block(f.n - 1), f.d)
+    inv_llt(f.linv_block(f.n - 1), f.d)
+}
+
+/// The recursion on column-major slices (any block size).
+fn recursion_slices(f: &BlockCholesky) -> Vec<f64> {
+    let (n, d) = (f.n, f.d);
+    let dd = d * d;
+    let mut blocks = vec![0.0; n * dd];
+    if n == 0 {
+        return blocks;
+    }
+    blocks[(n - 1) * dd..].copy_from_slice(&last_block(f));
+    for i in (0..n - 1).rev() {
+        let li = f.linv_block(i);
+        let ui = f.u_block(i + 1);
+        // Mᵢ = Lᵢ⁻ᵀ U_{i+1}: M(r, c) = Σ_k L⁻¹(k, r) U(k, c)
+        let mut m = vec![0.0; dd];
+        for c in 0..d {
+            for r in 0..d {
+                m[c * d + r] = dot(&li[r * d..(r + 1) * d], &ui[c * d..(c + 1) * d]);
+            }
+        }
+        let next = &blocks[(i + 1) * dd..(i + 2) * dd];
+        let mut s = inv_llt(li, d);
+        // + Mᵢ Σ Mᵢᵀ
+        for c in 0..d {
+            for r in 0..d {
+                let mut acc = 0.0;
+                for k in 0..d {
+                    for l in 0..d {
+                        acc += m[k * d + r] * next[l * d + k] * m[l * d + c];
+                    }
+                }
+                s[c * d + r] += acc;
+            }
+        }
+        for c in 0..d {
+            for r in c + 1..d {
+                let v = 0.5 * (s[c * d + r] + s[r * d + c]);
+                s[c * d + r] = v;
+                s[r * d + c] = v;
+            }
+        }
+        blocks[i * dd..(i + 1) * dd].copy_from_slice(&s);
+    }
+    blocks
+}
+
+/// The recursion with fixed-size kernels (the layouts' block sizes).
+#[allow(clippy::needless_range_loop)] // (r, c) index pairs of symmetric blocks
+fn recursion_fixed<const D: usize>(f: &BlockCholesky) -> Vec<f64> {
+    let n = f.n;
+    let dd = D * D;
+    let mut blocks = vec![0.0; n * dd];
+    if n == 0 {
+        return blocks;
+    }
+    // (L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹ into `out`
+    let inv_llt = |li: &[[f64; D]; D], out: &mut [[f64; D]; D]| {
+        for c in 0..D {
+            for r in c..D {
+                let v = fixed::dot(&li[r], &li[c]);
+                out[c][r] = v;
+                out[r][c] = v;
+            }
+        }
+    };
+    inv_llt(
+        fixed::block::<D>(f.linv_block(n - 1)),
+        fixed::block_mut::<D>(&mut blocks[(n - 1) * dd..]),
+    );
+    for i in (0..n - 1).rev() {
+        let (cur, later) = blocks.split_at_mut((i + 1) * dd);
+        let next = fixed::block::<D>(&later[..dd]);
+        let s = fixed::block_mut::<D>(&mut cur[i * dd..]);
+        let li = fixed::block::<D>(f.linv_block(i));
+        let ui = fixed::block::<D>(f.u_block(i + 1));
+        // Mᵢ = Lᵢ⁻ᵀ U_{i+1}: M(r, c) = L⁻¹ column r · U column c
+        let mut m = [[0.0; D]; D];
+        for (mc, uc) in m.iter_mut().zip(ui.iter()) {
+            for (r, lr) in li.iter().enumerate() {
+                mc[r] = fixed::dot(lr, uc);
+            }
+        }
+        // A = M Σ_{i+1}: column c = Σ_k M_col_k Σ(k, c)
+        let mut a = [[0.0; D]; D];
+        for (ac, nc) in a.iter_mut().zip(next.iter()) {
+            *ac = fixed::mul_vec(&m, nc);
+        }
+        inv_llt(li, s);
+        // Σᵢᵢ += A Mᵀ: column c = Σ_k A_col_k M(c, k)
+        for c in 0..D {
+            let mut row = [0.0; D];
+            for k in 0..D {
+                row[k] = m[k][c];
+            }
+            let col = fixed::mul_vec(&a, &row);
+            fixed::axpy(&mut s[c], 1.0, &col);
+        }
+        for c in 0..D {
+            for r in c + 1..D {
+                let v = 0.5 * (s[c][r] + s[r][c]);
+                s[c][r] = v;
+                s[r][c] = v;
+            }
+        }
+    }
+    blocks
 }
 
 impl Marginals {
     /// Run the backward recursion on a factor of the information matrix.
     pub fn from_factor(layout: Layout, f: &BlockCholesky) -> Self {
-        let (n, d) = (f.n, f.d);
-        let dd = d * d;
-        let mut blocks = vec![0.0; n * dd];
-        if n == 0 {
-            return Marginals { layout, n, blocks };
+        let blocks = match f.d {
+            12 => recursion_fixed::<12>(f),
+            18 => recursion_fixed::<18>(f),
+            _ => recursion_slices(f),
+        };
+        Marginals {
+            layout,
+            n: f.n,
+            blocks,
         }
-        let last = inv_llt(f.l_block(n - 1), d);
-        blocks[(n - 1) * dd..].copy_from_slice(&last);
-        for i in (0..n - 1).rev() {
-            let li = f.l_block(i);
-            // Mᵢ = Lᵢ⁻ᵀ U_{i+1}
-            let mut m = f.u_block(i + 1).to_vec();
-            for col in m.chunks_exact_mut(d) {
-                backward(li, d, col);
-            }
-            let next = &blocks[(i + 1) * dd..(i + 2) * dd];
-            let ms = matmul(&m, next, d);
-            let mut s = inv_llt(li, d);
-            // + (Mᵢ Σ) Mᵢᵀ
-            for c in 0..d {
-                for r in 0..d {
-                    let mut acc = 0.0;
-                    for k in 0..d {
-                        acc += ms[k * d + r] * m[k * d + c];
-                    }
-                    s[c * d + r] += acc;
-                }
-            }
-            // symmetrise against rounding
-            for c in 0..d {
-                for r in c + 1..d {
-                    let v = 0.5 * (s[c * d + r] + s[r * d + c]);
-                    s[c * d + r] = v;
-                    s[r * d + c] = v;
-                }
-            }
-            blocks[i * dd..(i + 1) * dd].copy_from_slice(&s);
-        }
-        Marginals { layout, n, blocks }
     }
 
     /// Number of samples.
@@ -169,6 +231,37 @@ mod tests {
     use crate::estimation::smoother::block::BlockSystem;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn fixed_and_slice_recursions_agree() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for d in [12, 18] {
+            let n = 5;
+            let mut s = BlockSystem::zeros(n, d);
+            for v in s.diag.iter_mut().chain(s.upper.iter_mut()) {
+                *v = rng.random_range(-0.1..0.1);
+            }
+            for i in 0..n {
+                for c in 0..d {
+                    for r in 0..c {
+                        s.diag[i * d * d + c * d + r] = s.diag[i * d * d + r * d + c];
+                    }
+                    s.diag[i * d * d + c * d + c] += 10.0;
+                }
+            }
+            let f = s.factor(0.0).unwrap();
+            let a = if d == 12 {
+                recursion_fixed::<12>(&f)
+            } else {
+                recursion_fixed::<18>(&f)
+            };
+            let b = recursion_slices(&f);
+            assert!(
+                a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12),
+                "d {d}"
+            );
+        }
+    }
 
     #[test]
     fn recursion_equals_dense_inverse() {

@@ -161,7 +161,10 @@ pub struct SmootherConfig {
     pub anchor_sigmas: [f64; 6],
     /// IMU orientation sigmas about the body axes (rad).
     pub imu_sigmas: [f64; 3],
-    /// Robust kernel of the IMU orientation factors.
+    /// Robust kernel of the IMU orientation factors (default Huber with
+    /// `k = 2.8 ≈ √χ²₃(0.95)`: the kernel acts on the norm of a 3-dof
+    /// whitened residual, so 95 % of inliers keep full weight; see
+    /// [`robust`]).
     pub imu_robust: Robust,
     /// Use gyro rates (adds bias variables: 18-dimensional sample blocks).
     pub use_gyro: bool,
@@ -192,7 +195,7 @@ impl Default for SmootherConfig {
             coupling_robust: Robust::None,
             anchor_sigmas: [1e-3 * deg, 1e-3 * deg, 1e-3 * deg, 1e-6, 1e-6, 1e-6],
             imu_sigmas: [1.0 * deg, 1.0 * deg, 1.0 * deg],
-            imu_robust: Robust::Huber(1.345),
+            imu_robust: Robust::Huber(2.8),
             use_gyro: false,
             gyro_noise_density: 3e-4,
             gyro_robust: Robust::None,
@@ -278,6 +281,8 @@ pub struct Solution<'g> {
     pub final_cost: f64,
     /// Why the optimiser stopped.
     pub termination: Termination,
+    /// Cost after each accepted step (first entry: the initial cost).
+    pub cost_history: Vec<f64>,
 }
 
 impl<'g> Solution<'g> {
@@ -291,6 +296,7 @@ impl<'g> Solution<'g> {
             initial_cost: rep.initial_cost,
             final_cost: rep.final_cost,
             termination: rep.termination,
+            cost_history: rep.cost_history,
         }
     }
 

@@ -25,6 +25,8 @@ pub struct Gaussian {
     cov: Matrix6<f64>,
     /// `L⁻¹` with `Σ = L Lᵀ` (zero outside `dim × dim`).
     whiten: Matrix6<f64>,
+    /// `1/σ` (zero beyond `dim`) for a diagonal model: whitening by scaling.
+    inv_sigmas: Option<Vector6<f64>>,
 }
 
 fn bad(what: &str, value: impl std::fmt::Debug, rule: &str) -> SmootherError {
@@ -48,15 +50,18 @@ impl Gaussian {
         }
         let mut cov = Matrix6::zeros();
         let mut whiten = Matrix6::zeros();
+        let mut inv = Vector6::zeros();
         for (i, s) in sigmas.iter().enumerate() {
             cov[(i, i)] = s * s;
             whiten[(i, i)] = 1.0 / s;
+            inv[i] = 1.0 / s;
         }
         Ok(Gaussian {
             dim: m,
             sigmas: Some(sigmas.to_vec()),
             cov,
             whiten,
+            inv_sigmas: Some(inv),
         })
     }
 
@@ -102,6 +107,7 @@ impl Gaussian {
             sigmas: None,
             cov: c,
             whiten: w,
+            inv_sigmas: None,
         })
     }
 
@@ -133,13 +139,25 @@ impl Gaussian {
     /// `r̃ = L⁻¹ r`.
     #[inline]
     pub fn whiten(&self, r: &Vector6<f64>) -> Vector6<f64> {
-        self.whiten * r
+        match &self.inv_sigmas {
+            Some(inv) => r.component_mul(inv),
+            None => self.whiten * r,
+        }
     }
 
     /// `L⁻¹ J`.
     #[inline]
     pub fn whiten_jacobian(&self, j: &Matrix6<f64>) -> Matrix6<f64> {
-        self.whiten * j
+        match &self.inv_sigmas {
+            Some(inv) => {
+                let mut out = *j;
+                for (mut row, s) in out.row_iter_mut().zip(inv.iter()) {
+                    row *= *s;
+                }
+                out
+            }
+            None => self.whiten * j,
+        }
     }
 }
 
@@ -165,6 +183,10 @@ mod tests {
         let r = Vector6::new(0.1, 2.0, 0.0, 0.0, 0.0, 0.0);
         assert!((n.whiten(&r).norm_squared() - 2.0).abs() < 1e-14);
         assert_eq!(n.sigmas(), Some(&[0.1, 2.0][..]));
+        // the diagonal fast path equals the matrix product
+        let j = Matrix6::from_fn(|r, c| if r < 2 { (r * 6 + c) as f64 } else { 0.0 });
+        assert!((n.whiten_jacobian(&j) - n.whitening() * j).amax() < 1e-12);
+        assert!((n.whiten(&r) - n.whitening() * r).amax() < 1e-15);
     }
 
     #[test]

@@ -14,8 +14,14 @@
 //! | Huber(k) | `e²/2` for `e ≤ k`, `k(e − k/2)` beyond | `1` for `e ≤ k`, `k/e` beyond |
 //! | Cauchy(k) | `(k²/2) ln(1 + e²/k²)` | `1/(1 + e²/k²)` |
 //!
-//! `k` is in whitened units (sigmas): Huber with `k = 1.345` and Cauchy with
-//! `k = 2.385` keep 95 % efficiency on Gaussian data.
+//! `k` is in whitened units (sigmas). The classic constants, Huber
+//! `k = 1.345` and Cauchy `k = 2.385` (95 % efficiency on Gaussian data),
+//! are for **scalar** residuals. On the norm of an `m`-dof residual the
+//! same `k` down-weights many inliers (for `m = 3`, `‖r̃‖ > 1.345` for 61 %
+//! of Gaussian samples), which costs information and makes the iterative
+//! reweighting converge slowly; `k = √χ²ₘ(0.95)` (2.8 for `m = 3`) leaves
+//! 95 % of inliers at full weight. The smoother's default for the 3-dof IMU
+//! factors is Huber(2.8).
 
 /// A robust kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -13,9 +13,17 @@
 //! [`super::block`]. The candidate is the **retraction** `x ⊕ δ`
 //! (`T ⊕ ξ = (R Exp φ, p + R ρ)`, [`crate::lie::retract`]); **local
 //! coordinates** `T₂ ⊖ T₁ = [Log(R₁ᵀR₂); R₁ᵀ(p₂ − p₁)]` are its inverse. A
-//! step is accepted when `F(x ⊕ δ) ≤ F(x)`, then `λ ← λ/10`; otherwise
-//! `λ ← 10λ` and the step is recomputed. The chart only shapes the path:
+//! step is accepted when `F(x ⊕ δ) ≤ F(x)`, then `λ ← λ/10` (and `λ ← 0`,
+//! the plain Gauss–Newton step, below 10⁻⁹); otherwise `λ ← 10λ` (from 0:
+//! `λ ← 10⁻⁶`) and the step is recomputed. The chart only shapes the path:
 //! the cost and hence the optimum are chart-independent.
+//!
+//! Why start undamped (`initial_lambda = 0`): the anchor factors are tight
+//! (σ ≈ 1 µm), so `D` holds entries near 10¹² while the long chain's
+//! collective position modes have curvatures many orders smaller. Any
+//! `λ D` that is not tiny then freezes those modes, and LM crawls
+//! (linear convergence, 25 iterations at N = 10⁴ with `λ ≥ 10⁻¹²`); the
+//! undamped step converges in a handful.
 //!
 //! Stops after an accepted step when
 //! * the decrease `F − F'` is at most `relative_tolerance · F + absolute_tolerance`, or
@@ -25,7 +33,7 @@
 //! (no decrease possible: a minimum to working precision).
 
 use super::SmootherError;
-use super::block::BlockSystem;
+use super::block::{BlockCholesky, BlockSystem};
 use super::graph::FactorGraph;
 use super::variables::Values;
 
@@ -40,7 +48,7 @@ pub struct LmOptions {
     pub absolute_tolerance: f64,
     /// Stop when every step component is ≤ this (rad, m, rad/s).
     pub step_tolerance: f64,
-    /// Initial damping λ.
+    /// Initial damping λ (0: start with the Gauss–Newton step).
     pub initial_lambda: f64,
     /// Give up raising λ beyond this.
     pub max_lambda: f64,
@@ -53,7 +61,7 @@ impl Default for LmOptions {
             relative_tolerance: 1e-10,
             absolute_tolerance: 1e-12,
             step_tolerance: 1e-12,
-            initial_lambda: 1e-5,
+            initial_lambda: 0.0,
             max_lambda: 1e10,
         }
     }
@@ -70,8 +78,9 @@ impl LmOptions {
         .iter()
         .all(|v| v.is_finite() && *v >= 0.0)
             && self.initial_lambda.is_finite()
-            && self.initial_lambda > 0.0
+            && self.initial_lambda >= 0.0
             && self.max_lambda.is_finite()
+            && self.max_lambda > 0.0
             && self.max_lambda >= self.initial_lambda;
         if ok {
             Ok(())
@@ -79,7 +88,8 @@ impl LmOptions {
             Err(SmootherError::InvalidInput {
                 what: "LM options".into(),
                 value: format!("{self:?}"),
-                rule: "tolerances finite and ≥ 0, 0 < initial_lambda ≤ max_lambda".into(),
+                rule: "tolerances finite and ≥ 0, 0 ≤ initial_lambda ≤ max_lambda, max_lambda > 0"
+                    .into(),
             })
         }
     }
@@ -120,6 +130,8 @@ pub struct LmReport {
     pub final_cost: f64,
     /// Why it stopped.
     pub termination: Termination,
+    /// Cost after each accepted step (first entry: the initial cost).
+    pub cost_history: Vec<f64>,
 }
 
 /// Minimise the graph's cost from `start` (module docs).
@@ -133,6 +145,7 @@ pub fn levenberg_marquardt(
     let mut x = start;
     let mut cost = graph.linearize(&x, &mut sys)?;
     let initial_cost = cost;
+    let mut history = vec![cost];
     if !cost.is_finite() {
         return Err(SmootherError::InvalidInput {
             what: "initial values".into(),
@@ -143,6 +156,7 @@ pub fn levenberg_marquardt(
     let mut lambda = opts.initial_lambda;
     let mut iterations = 0;
     let mut delta = vec![0.0; sys.rhs.len()];
+    let mut chol = BlockCholesky::empty();
     if sys.rhs.iter().all(|g| *g == 0.0) {
         return Ok(LmReport {
             values: x,
@@ -150,6 +164,7 @@ pub fn levenberg_marquardt(
             initial_cost,
             final_cost: cost,
             termination: Termination::ZeroGradient,
+            cost_history: history,
         });
     }
     loop {
@@ -160,24 +175,25 @@ pub fn levenberg_marquardt(
                 initial_cost,
                 final_cost: cost,
                 termination: Termination::MaxIterations,
+                cost_history: history,
             });
         }
         // find an acceptable step
         let (next, next_cost) = loop {
-            if let Ok(f) = sys.factor(lambda) {
+            if sys.factor_into(lambda, &mut chol).is_ok() {
                 for (d, g) in delta.iter_mut().zip(&sys.rhs) {
                     *d = -g;
                 }
-                f.solve_in_place(&mut delta);
+                chol.solve_in_place(&mut delta);
                 if let Some(cand) = x.retract(&delta) {
                     let c = graph.cost(&cand)?;
                     if c.is_finite() && c <= cost {
-                        lambda = (lambda / 10.0).max(1e-12);
+                        lambda = if lambda < 1e-9 { 0.0 } else { lambda / 10.0 };
                         break (cand, c);
                     }
                 }
             }
-            lambda *= 10.0;
+            lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 };
             if lambda > opts.max_lambda {
                 return Ok(LmReport {
                     values: x,
@@ -185,6 +201,7 @@ pub fn levenberg_marquardt(
                     initial_cost,
                     final_cost: cost,
                     termination: Termination::LambdaLimit,
+                    cost_history: history,
                 });
             }
         };
@@ -200,6 +217,7 @@ pub fn levenberg_marquardt(
         };
         x = next;
         cost = next_cost;
+        history.push(cost);
         if let Some(termination) = done {
             return Ok(LmReport {
                 values: x,
@@ -207,6 +225,7 @@ pub fn levenberg_marquardt(
                 initial_cost,
                 final_cost: cost,
                 termination,
+                cost_history: history,
             });
         }
         cost = graph.linearize(&x, &mut sys)?;
