@@ -146,8 +146,16 @@ impl BlockSystem {
                 let lp = fixed::block::<D>(&done[(i - 1) * dd..]);
                 let e = fixed::block::<D>(&self.upper[i * dd..(i + 1) * dd]);
                 let u = fixed::block_mut::<D>(&mut out.u[i * dd..(i + 1) * dd]);
-                fixed::mul_lower(lp, e, u);
-                fixed::sub_ata_lower(&mut s, u);
+                // Eᵢ is mostly zero columns (only the anchored disk's pose,
+                // and biases, link consecutive samples): skip them
+                let mut live = [false; D];
+                for (l, col) in live.iter_mut().zip(e.iter()) {
+                    *l = col.iter().any(|v| *v != 0.0);
+                }
+                for ((uc, ec), l) in u.iter_mut().zip(e.iter()).zip(live.iter()) {
+                    *uc = if *l { fixed::mul_vec(lp, ec) } else { [0.0; D] };
+                }
+                fixed::sub_ata_lower_masked(&mut s, u, &live);
             }
             if !fixed::cholesky(&mut s) {
                 return Err(i);
@@ -443,13 +451,6 @@ pub(crate) mod fixed {
         y
     }
 
-    /// `C = L B` for a lower-triangular `L` (stored with zeros above).
-    pub fn mul_lower<const D: usize>(l: &[[f64; D]; D], b: &[[f64; D]; D], c: &mut [[f64; D]; D]) {
-        for (cc, bc) in c.iter_mut().zip(b.iter()) {
-            *cc = mul_vec(l, bc);
-        }
-    }
-
     /// In-place lower Cholesky (reads the lower triangle, zeroes the upper);
     /// false when a pivot is not positive.
     pub fn cholesky<const D: usize>(a: &mut [[f64; D]; D]) -> bool {
@@ -500,11 +501,21 @@ pub(crate) mod fixed {
         }
     }
 
-    /// Lower triangle of `S ← S − UᵀU`.
-    pub fn sub_ata_lower<const D: usize>(s: &mut [[f64; D]; D], u: &[[f64; D]; D]) {
+    /// Lower triangle of `S ← S − UᵀU` for `U` whose columns outside
+    /// `live` are zero.
+    pub fn sub_ata_lower_masked<const D: usize>(
+        s: &mut [[f64; D]; D],
+        u: &[[f64; D]; D],
+        live: &[bool; D],
+    ) {
         for c in 0..D {
+            if !live[c] {
+                continue;
+            }
             for r in c..D {
-                s[c][r] -= dot(&u[r], &u[c]);
+                if live[r] {
+                    s[c][r] -= dot(&u[r], &u[c]);
+                }
             }
         }
     }

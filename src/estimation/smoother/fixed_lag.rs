@@ -165,7 +165,7 @@ impl FixedLag {
                 w
             }
         };
-        let rep = match window.solve(window.initial().clone(), &self.cfg.lm) {
+        let rep = match window.solve(window.initial().clone(), &self.cfg.lag_lm) {
             Ok(r) => r,
             Err(e) => {
                 self.window = Some(window);

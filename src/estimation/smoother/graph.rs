@@ -291,7 +291,7 @@ impl FactorGraph {
             .map(|f| f.loss(values, pipe).unwrap_or(0.0))
             .sum();
         if let Some(m) = &self.marginal {
-            c += marginal_terms(m, values).0;
+            c += marginal_cost(m, values);
         }
         Ok(c)
     }
@@ -483,6 +483,12 @@ fn accumulate_rows(
             }
         }
     }
+}
+
+/// Cost `½ δᵀHδ + gᵀδ` of a marginal prior at `values` (sample 0).
+fn marginal_cost(m: &MarginalPrior, values: &Values) -> f64 {
+    let delta = DVector::from_vec(values.samples[0].local(values.layout, &m.lin));
+    0.5 * delta.dot(&(&m.h * &delta)) + m.g.dot(&delta)
 }
 
 /// Cost, `JᵀHJ` (column-major `d × d`) and `Jᵀ(Hδ + g)` of a marginal

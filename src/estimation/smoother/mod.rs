@@ -179,8 +179,11 @@ pub struct SmootherConfig {
     pub bias_walk: f64,
     /// Wall-contact σ (m).
     pub wall_sigma: f64,
-    /// Solver options (batch, and each fixed-lag update).
+    /// Solver options of the batch solve.
     pub lm: LmOptions,
+    /// Solver options of each fixed-lag update (warm-started, so a looser
+    /// tolerance and a small cap suffice).
+    pub lag_lm: LmOptions,
     /// Fixed-lag window W (samples, ≥ 2).
     pub window: usize,
 }
@@ -203,6 +206,11 @@ impl Default for SmootherConfig {
             bias_walk: 1e-4,
             wall_sigma: 1e-3,
             lm: LmOptions::default(),
+            lag_lm: LmOptions {
+                max_iterations: 10,
+                relative_tolerance: 1e-6,
+                ..LmOptions::default()
+            },
             window: 50,
         }
     }
@@ -259,7 +267,8 @@ impl SmootherConfig {
         if self.window < 2 {
             return fail("window", self.window.to_string(), "must be ≥ 2 samples");
         }
-        self.lm.validate()
+        self.lm.validate()?;
+        self.lag_lm.validate()
     }
 }
 
