@@ -573,6 +573,7 @@ fn wall_factor_pulls_the_anchored_disk_to_the_wall_distance() {
 fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one() {
     let cfg = SmootherConfig {
         lm: tight(),
+        lag_lm: tight(),
         ..Default::default()
     };
     let c = climb(150, 25, 9, &noise(&cfg));
@@ -681,6 +682,29 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
         inside as f64 >= 0.9 * 300.0,
         "online NEES in bounds {inside}/300"
     );
+    // the default online options (looser tolerance, capped iterations)
+    // give the same estimates to a small fraction of their uncertainty
+    let dflt = SmootherConfig {
+        window: 30,
+        ..Default::default()
+    };
+    let mut quick = FixedLag::new(&c.model, c.dt, &c.prior, &dflt, None).unwrap();
+    let mut tight_lag = FixedLag::new(
+        &c.model,
+        c.dt,
+        &c.prior,
+        &SmootherConfig {
+            window: 30,
+            ..cfg.clone()
+        },
+        None,
+    )
+    .unwrap();
+    for s in &c.samples {
+        let (a, b) = (quick.push(s).unwrap(), tight_lag.push(s).unwrap());
+        assert!(nees(&a.top, &b.top, &b.cov_top).sqrt() < 0.05);
+        assert!(nees(&a.bottom, &b.bottom, &b.cov_bottom).sqrt() < 0.05);
+    }
 }
 
 #[test]

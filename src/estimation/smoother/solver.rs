@@ -42,7 +42,10 @@ use super::variables::Values;
 pub struct LmOptions {
     /// Cap on accepted steps.
     pub max_iterations: usize,
-    /// Stop when the cost decrease is ≤ this × the cost (+ the absolute tolerance).
+    /// Stop when the cost decrease is ≤ this × the cost (+ the absolute
+    /// tolerance). The default 10⁻⁸ leaves each sample within ~10⁻³ σ of the
+    /// optimum (the remaining decrease is about `½‖δ‖²` in whitened units);
+    /// GTSAM's default is 10⁻⁵.
     pub relative_tolerance: f64,
     /// Absolute part of the decrease test.
     pub absolute_tolerance: f64,
@@ -58,7 +61,7 @@ impl Default for LmOptions {
     fn default() -> Self {
         LmOptions {
             max_iterations: 100,
-            relative_tolerance: 1e-10,
+            relative_tolerance: 1e-8,
             absolute_tolerance: 1e-12,
             step_tolerance: 1e-12,
             initial_lambda: 0.0,
