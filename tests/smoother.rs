@@ -772,6 +772,14 @@ fn bad_input_is_reported_not_panicked() {
             .is_err()
     );
     assert!(lag.push(&c.samples[0]).is_ok());
+    // a model without sections is an error, not an index panic
+    let empty = kresling::RobotModel {
+        name: "empty".into(),
+        description: String::new(),
+        sections: Vec::new(),
+    };
+    let bare = vec![GraphSample::new(End::Bottom, Vec::new()); 3];
+    assert!(build_graph(&empty, &bare, c.dt, &id, &cfg, None).is_err());
     // values of the wrong shape are rejected
     let g = graph_of(&c, &cfg);
     let mut v = g.initial().clone();

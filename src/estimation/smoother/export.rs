@@ -61,8 +61,9 @@
 //! optimum and marginals agree with this crate's to that precision.
 //!
 //! **Same optimum.** Every residual above is GTSAM's own (`Pose3::Logmap`
-//! of the error, rotation first; see [`super::factors`]), so the cost
-//! function is identical. This crate steps with the product retraction
+//! of the error, rotation first; see [`super::factors`]) when GTSAM is built
+//! with `GTSAM_POSE3_EXPMAP=ON` and `GTSAM_ROT3_EXPMAP=ON` (the Expmap
+//! charts; check `gtsam/config.h`), so the cost function is identical. This crate steps with the product retraction
 //! `(R Exp φ, p + R ρ)`, GTSAM with `X · Exp(ξ)`; both have the same
 //! differential at `ξ = 0`, so the two solvers have the same stationary
 //! points, the same Gauss–Newton information at the optimum and hence the

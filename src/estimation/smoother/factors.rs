@@ -1,8 +1,11 @@
 //! Factors: residuals and their analytic Jacobians.
 //!
 //! Every residual is written so that it equals GTSAM's for the same factor
-//! (GTSAM 4.x with `Pose3` in its default Expmap chart), hence the same
-//! cost function and the same optimum. Jacobians are with respect to the
+//! (GTSAM 4.x built with `GTSAM_POSE3_EXPMAP` and `GTSAM_ROT3_EXPMAP` on,
+//! the default of recent releases: `Local(Z, X) = Logmap(Z⁻¹ X)`), hence the
+//! same cost function and the same optimum. (With the first-order / Cayley
+//! charts GTSAM's errors differ from these at second order, and so does its
+//! optimum, slightly.) Jacobians are with respect to the
 //! product retraction `T ⊕ ξ = (R Exp φ, p + R ρ)` used by the solver;
 //! its differential at `ξ = 0` equals that of GTSAM's `T · Exp(ξ)`
 //! (`T Exp(ξ) = (R Exp φ, p + R J_l(φ) ρ)` differs only in `φ·ρ`, second

@@ -12,7 +12,10 @@
 //! * IMU orientation on `B(i)` and `T(i)` when given (robust);
 //! * with gyro factors, `i ≥ 1`: gyro `X(i−1), X(i), G(i−1)` for each disk
 //!   whose rate is given, and the bias random walks `G(i−1) → G(i)`;
-//! * wall contact on each disk flagged as on the wall (with a pipe).
+//! * wall contact on each disk flagged as on the wall (with a pipe): its
+//!   centre's distance from the centreline is `R_pipe − r_body`, with the
+//!   body radius of the first section for the bottom disk and of the last
+//!   section for the top disk.
 //!
 //! **Coupling covariance.** `kinematics::tip_jacobian` gives
 //! `J = [J_v; J_ω]` (linear then angular velocity, in the bottom disk's
@@ -595,6 +598,13 @@ pub(crate) fn check_sample(
     i: usize,
     s: &GraphSample,
 ) -> Result<(), SmootherError> {
+    if model.sections.is_empty() {
+        return Err(bad(
+            "model",
+            &model.name,
+            "a robot needs at least one section",
+        ));
+    }
     if s.tendons.len() != model.sections.len() {
         return Err(SmootherError::SectionCount {
             sample: i,

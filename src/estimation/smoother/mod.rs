@@ -112,7 +112,8 @@ pub enum SmootherError {
 pub struct GraphSample {
     /// The disk anchored to the wall at this sample. It has not moved since
     /// the previous sample: at a mode switch, the previously free disk has
-    /// just reached the wall and becomes the anchor.
+    /// just reached the wall and becomes the anchor. (Unused at sample 0,
+    /// which has no predecessor.)
     pub anchored: End,
     /// Commanded tendon lengths, one triple per section, bottom first (m).
     pub tendons: Vec<[f64; 3]>,

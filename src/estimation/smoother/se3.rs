@@ -12,13 +12,13 @@
 //!   `T Exp(ξ) T⁻¹ = Exp(Ad_T ξ)`;
 //! * right Jacobian `Log(Exp(ξ)⁻¹ Exp(ξ + δ)) ≈ J_r(ξ) δ`,
 //!   `J_r(ξ) = [[J_r(φ), 0], [Q_r, J_r(φ)]]` with `Q_r(φ, ρ) = Q(−φ, −ρ)` and
-//!   Barfoot's eq. 7.86
-//!   `Q(φ, ρ) = ½[ρ]× + c₁([φ]×[ρ]× + [ρ]×[φ]× + [φ]×[ρ]×[φ]×)
-//!   + c₂([φ]×²[ρ]× + [ρ]×[φ]×² − 3[φ]×[ρ]×[φ]×)
-//!   + c₃([φ]×[ρ]×[φ]×² + [φ]×²[ρ]×[φ]×)`,
-//!   `c₁ = (θ − sin θ)/θ³`, `c₂ = (θ² + 2 cos θ − 2)/(2θ⁴)`,
-//!   `c₃ = (2θ − 3 sin θ + θ cos θ)/(2θ⁵)`; the same as GTSAM's
-//!   `Pose3::ComputeQforExpmapDerivative`.
+//!   Barfoot's eq. 7.86 (with `P = [φ]×`, `R = [ρ]×`, `θ = |φ|`), the same
+//!   as GTSAM's `Pose3::ComputeQforExpmapDerivative`:
+//!
+//! ```text
+//! Q(φ, ρ) = ½ R + c₁ (P R + R P + P R P) + c₂ (P² R + R P² − 3 P R P) + c₃ (P R P² + P² R P)
+//! c₁ = (θ − sin θ)/θ³,  c₂ = (θ² + 2 cos θ − 2)/(2θ⁴),  c₃ = (2θ − 3 sin θ + θ cos θ)/(2θ⁵)
+//! ```
 //!
 //! The coefficients are evaluated by their Taylor series below θ = 1 rad, so
 //! the Jacobian is smooth through ξ → 0 (the usual case: residuals are small).
