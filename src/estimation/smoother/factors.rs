@@ -724,6 +724,102 @@ mod tests {
         }
     }
 
+    /// Every factor kind through the [`Factor`] interface: each Jacobian
+    /// block against central differences of the residual under the
+    /// variable's own perturbation (pose: `x ⊕ ξ`; bias: `b + δ`).
+    #[test]
+    fn every_factor_kind_jacobian_through_the_factor_interface() {
+        use super::super::variables::{Layout, SampleState};
+        let (xi, xj, z) = poses().remove(0);
+        let layout = Layout { bias: true };
+        let mut s0 = SampleState::new(xi, xj);
+        s0.bias_bottom = Vector3::new(0.01, -0.02, 0.03);
+        s0.bias_top = Vector3::new(-0.03, 0.01, 0.02);
+        let mut s1 = SampleState::new(xj * z, xi * z.inverse());
+        s1.bias_bottom = Vector3::new(0.02, 0.0, -0.01);
+        s1.bias_top = Vector3::new(0.0, 0.04, 0.01);
+        let v = Values {
+            layout,
+            samples: vec![s0, s1],
+        };
+        let pipe = pipes().remove(1);
+        let bb = |i| BiasKey {
+            disk: End::Bottom,
+            sample: i,
+        };
+        let kinds = vec![
+            FactorKind::PriorPose {
+                key: PoseKey::new(End::Bottom, 0),
+                measured: z,
+            },
+            FactorKind::BetweenPose {
+                role: BetweenRole::Coupling,
+                from: PoseKey::new(End::Bottom, 1),
+                to: PoseKey::new(End::Top, 1),
+                measured: z,
+            },
+            FactorKind::BetweenPose {
+                role: BetweenRole::Anchor,
+                from: PoseKey::new(End::Top, 0),
+                to: PoseKey::new(End::Top, 1),
+                measured: Isometry3::identity(),
+            },
+            FactorKind::Rotation {
+                key: PoseKey::new(End::Top, 1),
+                measured: z.rotation,
+            },
+            FactorKind::Gyro {
+                from: PoseKey::new(End::Bottom, 0),
+                to: PoseKey::new(End::Bottom, 1),
+                bias: bb(0),
+                omega: Vector3::new(0.3, 0.1, -0.2),
+                dt: 0.1,
+            },
+            FactorKind::PriorBias {
+                key: bb(1),
+                measured: Vector3::new(0.1, 0.0, 0.0),
+            },
+            FactorKind::BiasWalk {
+                from: bb(0),
+                to: bb(1),
+            },
+            FactorKind::Wall {
+                key: PoseKey::new(End::Top, 0),
+                distance: 0.02,
+            },
+        ];
+        for kind in kinds {
+            let m = residual_dim(&kind);
+            let f = Factor {
+                kind,
+                noise: Gaussian::isotropic(m, 0.1).unwrap(),
+                robust: Robust::None,
+            };
+            let (_, blocks) = f.raw(&v, Some(&pipe)).unwrap();
+            assert_eq!(blocks.iter().flatten().count(), f.keys().len());
+            for ((key, j), k2) in blocks.iter().flatten().zip(f.keys()) {
+                assert_eq!(*key, k2);
+                let o = layout.offset(key).unwrap();
+                for c in 0..key.dim() {
+                    let at = |h: f64| {
+                        let mut delta = vec![0.0; 18];
+                        delta[o + c] = h;
+                        let mut w = v.clone();
+                        let i = key.sample();
+                        w.samples[i] = w.samples[i].retract(layout, &delta);
+                        f.residual(&w, Some(&pipe)).unwrap()
+                    };
+                    let num = (at(H) - at(-H)) / (2.0 * H);
+                    let err = (num - j.column(c)).amax();
+                    assert!(err < 1e-8, "{:?} key {key} column {c}: {err}", f.kind);
+                }
+                for c in key.dim()..6 {
+                    assert_eq!(j.column(c).amax(), 0.0);
+                }
+            }
+        }
+    }
+
     #[test]
     fn linearize_whitens_weights_and_keeps_keys() {
         let (xi, xj, z) = poses().remove(0);
