@@ -6,6 +6,13 @@
 //! pose of the free disk relative to the anchored one, rebases at every
 //! mode switch, and reports both disks' world poses ([`track::Track`]),
 //! which [`metrics`] scores against the truth.
+//!
+//! * [`ekf`]: the paper-form EKF on the relative pose; [`eskf`]: an SE(3)
+//!   error-state filter with IMU bias, walk and calibration states;
+//!   [`baseline`]: model-only and IMU-only.
+//! * [`smoother`]: the factor-graph smoother (batch Levenberg–Marquardt on
+//!   SE(3), marginal covariances, fixed-lag online mode, GTSAM-compatible
+//!   JSON export).
 
 pub mod baseline;
 pub mod config;
@@ -14,4 +21,5 @@ pub mod eskf;
 pub mod metrics;
 pub mod model;
 pub mod pipeline;
+pub mod smoother;
 pub mod track;
