@@ -99,7 +99,7 @@ fn noise_free_imu_and_no_mismatch_give_zero_error() {
     // a mounted, rotated top IMU changes nothing
     spec.top = Isometry3::new(Vector3::new(0.004, 0.0, 0.002), Vector3::new(0.0, 0.0, 1.2));
     let (_, e) = evaluate(&s);
-    assert_eq!(e.metrics.len(), 4);
+    assert_eq!(e.metrics.len(), 6);
     for (name, m) in &e.metrics {
         assert!(m.max_position < 1e-9, "{name}: {} m", m.max_position);
         assert!(
@@ -299,7 +299,7 @@ fn estimation_outputs_are_byte_identical_and_have_the_documented_columns() {
         .lines()
         .count()
         - 1;
-    assert_eq!(rows.len(), 4 * samples);
+    assert_eq!(rows.len(), 6 * samples);
     let model_row = rows.iter().find(|r| r[2] == "model_only").unwrap();
     assert!(model_row[12..].iter().all(|c| c.is_empty()));
     let eskf_row = rows.iter().rev().find(|r| r[2] == "eskf").unwrap();
@@ -351,7 +351,7 @@ fn without_an_imu_the_estimators_that_need_one_are_skipped() {
     s.imu = None;
     let (_, e) = evaluate(&s);
     let names: Vec<&str> = e.tracks.iter().map(|t| t.name.as_str()).collect();
-    assert_eq!(names, ["model_only", "eskf"]);
+    assert_eq!(names, ["model_only", "eskf", "smoother", "fixed_lag"]);
     let skipped: Vec<&str> = e.skipped.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(skipped, ["imu_only", "ekf"]);
     // the ESKF on the model alone is model_only with a covariance

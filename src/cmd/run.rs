@@ -50,6 +50,11 @@ pub struct RunArgs {
     /// Skip the renders (images, GIF, report.html).
     #[arg(long)]
     no_render: bool,
+    /// Write the batch smoother's factor graph (variables with initial
+    /// values, factors with measurements, noise and kernels, optimised
+    /// values) to FILE as JSON (first seed; schema in the README).
+    #[arg(long, value_name = "FILE")]
+    export_graph: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -135,6 +140,13 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    if a.export_graph.is_some() && scene.imu.is_none() && scene.estimators.is_none() {
+        return Err(super::BadInput(format!(
+            "--export-graph: {} has no [imu] or [estimators] section, so no smoother runs",
+            a.scene.display()
+        ))
+        .into());
+    }
     let (outcome, summary) = if a.seeds == 1 {
         let pb = bar(a.quiet, scene.gait.cycles.len(), kind.name());
         let o = run::simulate_and_estimate(&scene, kind, |done, _| pb.set_position(done as u64))?;
@@ -158,6 +170,22 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         run::write_estimation(&dir, &scene, &outcome.run, e)?;
     }
     kresling::render::write_inputs(&dir, &scene)?;
+    if let Some(path) = &a.export_graph {
+        let default = kresling::estimation::config::EstimatorsSpec::default();
+        let mut first = scene.clone();
+        first.seed = outcome.summary.seed;
+        let setup = kresling::estimation::pipeline::scene_setup(&first, &default)
+            .ok_or_else(|| anyhow::anyhow!("--export-graph: no estimation setup"))?;
+        let json = kresling::estimation::pipeline::graph_json(
+            &setup,
+            &outcome.run,
+            outcome.eval.as_ref().and_then(|e| e.imu.as_ref()),
+        )
+        .map_err(|e| anyhow::anyhow!("--export-graph: the smoother failed: {e}"))?;
+        kresling::output::write_atomic(path, json.as_bytes())
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+        println!("  factor graph in {}", path.display());
+    }
     print_summary(&summary, &dir);
     print_estimators(&summary, a.seeds);
     if !a.no_render {

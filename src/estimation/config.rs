@@ -19,6 +19,23 @@
 //! model_sigma = [1e-4, 1e-5]    # white model error of the relative pose (rad, m)
 //! use_gyro = true         # gyro propagation and bias states (raw IMU)
 //! use_orientation = true  # AHRS orientation updates and bias states
+//! [estimators.smoother]   # the batch and fixed-lag factor-graph smoothers
+//! imu_sigma = [0.0035, 0.0035, 0.0035]  # σ of an IMU orientation factor (rad);
+//!                         # omit: from the IMU model (see SmootherSpec)
+//! kernel = "huber"        # huber | cauchy | none, on the IMU factors
+//! kernel_k = 2.8          # the kernel's threshold (whitened units)
+//! coupling_floor = [8.7e-4, 5e-5]  # σ added to every PCC coupling (rad, m)
+//! prior_sigma = [1e-5, 1e-6]  # σ of the known initial bottom pose (rad, m)
+//! calibration = [0.03, 0.02, 0.001]  # prior σ of the calibration, propagated
+//!                         # into every coupling (omit: [estimators.eskf]'s)
+//! window = 50             # fixed-lag window (samples, ≥ 2)
+//! max_iterations = 100    # LM cap of the batch solve
+//! tolerance = 1e-8        # LM relative cost-decrease tolerance
+//! lag_iterations = 10     # LM cap of each fixed-lag update
+//! use_gyro = true         # gyro factors and bias variables (raw IMU)
+//! ahrs_bias = false       # estimate the AHRS orientation biases (random walks)
+//! consider = true         # calibration, tendon walk, AHRS bias as consider parameters
+//! wall = false            # wall-contact factor on the anchored disk
 //! ```
 //!
 //! Without `[estimators]` (but with `[imu]`) every estimator runs with the
@@ -40,11 +57,22 @@ pub enum Kind {
     Ekf,
     /// Error-state EKF on SE(3).
     Eskf,
+    /// Batch factor-graph smoother.
+    Smoother,
+    /// Fixed-lag (online) factor-graph smoother.
+    FixedLag,
 }
 
 impl Kind {
     /// Every estimator, in output order.
-    pub const ALL: [Kind; 4] = [Kind::ModelOnly, Kind::ImuOnly, Kind::Ekf, Kind::Eskf];
+    pub const ALL: [Kind; 6] = [
+        Kind::ModelOnly,
+        Kind::ImuOnly,
+        Kind::Ekf,
+        Kind::Eskf,
+        Kind::Smoother,
+        Kind::FixedLag,
+    ];
 
     /// Name in scene files and outputs.
     pub fn name(self) -> &'static str {
@@ -53,6 +81,8 @@ impl Kind {
             Kind::ImuOnly => "imu_only",
             Kind::Ekf => "ekf",
             Kind::Eskf => "eskf",
+            Kind::Smoother => "smoother",
+            Kind::FixedLag => "fixed_lag",
         }
     }
 }
@@ -100,6 +130,71 @@ pub struct EskfConfig {
     pub use_orientation: bool,
 }
 
+/// Options of the factor-graph smoothers (`[estimators.smoother]`), mapped
+/// onto [`SmootherConfig`](super::smoother::SmootherConfig) by
+/// [`super::smoothing::config`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SmootherSpec {
+    /// σ of each IMU orientation factor (rad). `None`: from the IMU model:
+    /// its white noise per world axis when the AHRS bias is estimated
+    /// (`ahrs_bias`), else `√(noise² + bias² + drift²·T/3)` (`T` the run's
+    /// duration: the bias and drift are slow, correlated errors that white
+    /// factors cannot average away), largest axis.
+    pub imu_sigma: Option<[f64; 3]>,
+    /// Estimate each AHRS's orientation bias as a random walk (prior σ and
+    /// walk from the IMU model). Ignored when gyro factors are used.
+    pub ahrs_bias: bool,
+    /// Keep only the white noise in the graph and add the calibration, the
+    /// tendon walk and the AHRS bias as consider parameters to the
+    /// covariance ([`super::consider`]). Off: they are folded into the
+    /// factors' σ (which then average away an error every sample shares).
+    pub consider: bool,
+    /// Robust kernel of the IMU factors.
+    pub kernel: super::smoother::Robust,
+    /// σ added to every coupling, rotation (rad) and position (m).
+    pub coupling_floor: [f64; 2],
+    /// σ of the prior on the initial bottom pose, rotation (rad) and
+    /// position (m): the initial pose is known (as for the filters).
+    pub prior_sigma: [f64; 2],
+    /// Prior σ of the per-section calibration `[δr, δs, δL]` propagated into
+    /// every coupling (`None`: `[estimators.eskf]`'s calibration, if any).
+    pub calibration: Option<[f64; 3]>,
+    /// Fixed-lag window (samples).
+    pub window: usize,
+    /// LM iteration cap of the batch solve.
+    pub max_iterations: usize,
+    /// LM relative cost-decrease tolerance.
+    pub tolerance: f64,
+    /// LM iteration cap of each fixed-lag update.
+    pub lag_iterations: usize,
+    /// Gyro factors and bias variables when the IMU gives raw output.
+    pub use_gyro: bool,
+    /// Wall-contact factor on the anchored disk (its centre at
+    /// `R_pipe − r_body` from the centreline). Off by default: the body
+    /// that halts a cycle is often an arc, not the disk.
+    pub wall: bool,
+}
+
+impl Default for SmootherSpec {
+    fn default() -> Self {
+        Self {
+            imu_sigma: None,
+            ahrs_bias: false,
+            consider: true,
+            kernel: super::smoother::Robust::Huber(2.8),
+            coupling_floor: [0.05f64.to_radians(), 5e-5],
+            prior_sigma: [1e-5, 1e-6],
+            calibration: None,
+            window: 50,
+            max_iterations: 100,
+            tolerance: 1e-8,
+            lag_iterations: 10,
+            use_gyro: true,
+            wall: false,
+        }
+    }
+}
+
 /// The `[estimators]` section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimatorsSpec {
@@ -113,6 +208,8 @@ pub struct EstimatorsSpec {
     pub ekf: EkfConfig,
     /// ESKF options.
     pub eskf: EskfConfig,
+    /// Smoother options.
+    pub smoother: SmootherSpec,
 }
 
 impl Default for EstimatorsSpec {
@@ -135,6 +232,7 @@ impl Default for EstimatorsSpec {
                 use_gyro: true,
                 use_orientation: true,
             },
+            smoother: SmootherSpec::default(),
         }
     }
 }
@@ -240,5 +338,83 @@ pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
         }
         e.finish();
     }
+    if let Some(e) = t.opt_table("smoother") {
+        read_smoother(&e, &mut spec.smoother);
+        e.finish();
+    }
     Some(spec)
+}
+
+fn read_smoother(e: &Table<'_>, s: &mut SmootherSpec) {
+    use super::smoother::Robust;
+    let positive = |key: &'static str, v: &[f64]| {
+        if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+            true
+        } else {
+            e.problem(key, format!("{v:?}"), "every σ must be finite and > 0");
+            false
+        }
+    };
+    if let Some(v) = e.opt_f64_array::<3>("imu_sigma")
+        && positive("imu_sigma", &v)
+    {
+        s.imu_sigma = Some(v);
+    }
+    if let Some(v) = e.opt_f64_array::<2>("coupling_floor")
+        && positive("coupling_floor", &v)
+    {
+        s.coupling_floor = v;
+    }
+    if let Some(v) = e.opt_f64_array::<2>("prior_sigma")
+        && positive("prior_sigma", &v)
+    {
+        s.prior_sigma = v;
+    }
+    if let Some(v) = e.opt_f64_array::<3>("calibration") {
+        if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            s.calibration = Some(v);
+        } else {
+            e.problem("calibration", format!("{v:?}"), "every σ must be ≥ 0");
+        }
+    }
+    let k = e.opt_f64_min("kernel_k", true);
+    match e.opt_choice("kernel", &["huber", "cauchy", "none"]) {
+        Some("none") => s.kernel = Robust::None,
+        Some("cauchy") => s.kernel = Robust::Cauchy(k.unwrap_or(2.8)),
+        Some(_) => s.kernel = Robust::Huber(k.unwrap_or(2.8)),
+        None => {
+            if let Some(k) = k {
+                s.kernel = match s.kernel {
+                    Robust::Cauchy(_) => Robust::Cauchy(k),
+                    _ => Robust::Huber(k),
+                };
+            }
+        }
+    }
+    if let Some(w) = e.opt_usize("window") {
+        if w >= 2 {
+            s.window = w;
+        } else {
+            e.problem("window", w.to_string(), "must be ≥ 2 samples");
+        }
+    }
+    for (key, slot) in [
+        ("max_iterations", &mut s.max_iterations),
+        ("lag_iterations", &mut s.lag_iterations),
+    ] {
+        if let Some(n) = e.opt_usize(key) {
+            if n >= 1 {
+                *slot = n;
+            } else {
+                e.problem(key, n.to_string(), "must be ≥ 1");
+            }
+        }
+    }
+    if let Some(x) = e.opt_f64_min("tolerance", true) {
+        s.tolerance = x;
+    }
+    s.use_gyro = bool_field(e, "use_gyro", s.use_gyro);
+    s.ahrs_bias = bool_field(e, "ahrs_bias", s.ahrs_bias);
+    s.consider = bool_field(e, "consider", s.consider);
+    s.wall = bool_field(e, "wall", s.wall);
 }

@@ -12,14 +12,16 @@
 //!   [`baseline`]: model-only and IMU-only.
 //! * [`smoother`]: the factor-graph smoother (batch Levenberg–Marquardt on
 //!   SE(3), marginal covariances, fixed-lag online mode, GTSAM-compatible
-//!   JSON export).
+//!   JSON export); [`smoothing`] runs it (batch and fixed-lag) on a run.
 
 pub mod baseline;
 pub mod config;
+pub mod consider;
 pub mod ekf;
 pub mod eskf;
 pub mod metrics;
 pub mod model;
 pub mod pipeline;
 pub mod smoother;
+pub mod smoothing;
 pub mod track;

@@ -10,8 +10,9 @@ use super::config::{EstimatorsSpec, Kind};
 use super::eskf::Assumptions;
 use super::metrics::{self, Metrics};
 use super::track::{Inputs, Track};
-use super::{baseline, ekf, eskf};
+use super::{baseline, ekf, eskf, smoothing};
 use crate::model::RobotModel;
+use crate::pipe::Pipe;
 use crate::scene::Scene;
 use crate::sensors::imu::{self, ImuData, ImuSpec};
 use crate::sim::Run;
@@ -31,6 +32,8 @@ pub struct Setup<'a> {
     pub imu: Option<&'a ImuSpec>,
     /// Which estimators, and their assumptions.
     pub spec: &'a EstimatorsSpec,
+    /// The pipe, if it has a centreline (the smoothers' wall factors).
+    pub pipe: Option<&'a Pipe>,
 }
 
 /// Everything estimation produced for one run.
@@ -58,6 +61,7 @@ pub fn scene_setup<'a>(scene: &'a Scene, default: &'a EstimatorsSpec) -> Option<
         seed: scene.seed,
         imu: scene.imu.as_ref(),
         spec: scene.estimators.as_ref().unwrap_or(default),
+        pipe: scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
     })
 }
 
@@ -121,6 +125,24 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
                     &spec.eskf,
                 ));
             }
+            Kind::Smoother | Kind::FixedLag => {
+                let problem = smoothing::Problem {
+                    model: setup.model,
+                    inputs: &inputs,
+                    imu: setup.imu.zip(data.as_ref()),
+                    pipe: setup.pipe,
+                    spec,
+                };
+                let track = if *kind == Kind::Smoother {
+                    smoothing::batch(&problem)
+                } else {
+                    smoothing::fixed_lag(&problem)
+                };
+                match track {
+                    Ok(t) => tracks.push(t),
+                    Err(e) => skipped.push((kind.name().to_string(), format!("failed: {e}"))),
+                }
+            }
         }
     }
     let bottom: Vec<Isometry3<f64>> = run.samples.iter().map(|s| s.bottom).collect();
@@ -136,6 +158,37 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
         metrics,
         skipped,
     }
+}
+
+/// The batch smoother's factor graph of a run, solved, as JSON
+/// ([`super::smoother::export`]): what `kresling run --export-graph` writes.
+/// `imu` are the run's readings (simulated again when `None`).
+pub fn graph_json(
+    setup: &Setup<'_>,
+    run: &Run,
+    imu: Option<&ImuData>,
+) -> Result<String, super::smoother::SmootherError> {
+    let simulated;
+    let data = match (setup.imu, imu) {
+        (Some(_), Some(d)) => Some(d),
+        (Some(spec), None) => {
+            simulated = imu::simulate(&run.samples, spec, setup.dt, setup.seed);
+            Some(&simulated)
+        }
+        (None, _) => None,
+    };
+    let inputs = Inputs::from_run(run, setup.initial, setup.dt);
+    let problem = smoothing::Problem {
+        model: setup.model,
+        inputs: &inputs,
+        imu: setup.imu.zip(data),
+        pipe: setup.pipe,
+        spec: setup.spec,
+    };
+    let cfg = problem.config();
+    let graph = problem.graph()?;
+    let sol = graph.optimize(&cfg.lm)?;
+    super::smoother::export::to_json(&graph, Some(&sol))
 }
 
 fn pose(s: &mut String, p: &Isometry3<f64>) {

@@ -13,7 +13,7 @@
 //! {
 //!   "format": "kresling-factor-graph", "version": 1,
 //!   "conventions": {...},               informative strings (tangent order, chart, ...)
-//!   "dt": f64, "samples": N, "gyro_bias": bool,
+//!   "dt": f64, "samples": N, "gyro_bias": bool,   true: bias variables g, h (gyro or AHRS biases)
 //!   "pipe": null | {"radius": f64, "start": [x,y,z], "tangent": [..], "normal": [..],
 //!                   "segments": [{"type": "straight", "length": f64}
 //!                              | {"type": "bend", "radius": f64, "angle": f64, "plane_angle": f64}]},
@@ -40,6 +40,7 @@
 //! | `PriorFactorPose3` | `[x]` | POSE | `Logmap(Z⁻¹X)` | `PriorFactorPose3` |
 //! | `BetweenFactorPose3` (+ `"role"`: `pcc_coupling`/`anchor`) | `[xi, xj]` | POSE | `Logmap(Z⁻¹ Xi⁻¹ Xj)` | `BetweenFactorPose3` |
 //! | `PoseRotationPrior` | `[x]` | `{"quaternion"}` | `Rot3::Logmap(R_Z⁻¹ R)` (3) | the `"gtsam"` field: a `PriorFactorPose3` (below) |
+//! | `AhrsRotationFactor` | `[x, g]` | `{"quaternion"}` | `Rot3::Logmap(Exp(b) R R_Zᵀ)` (3, world axes; `g` the AHRS bias) | `CustomFactor` |
 //! | `GyroRotationFactor` | `[x_{i−1}, x_i, g_{i−1}]` | `{"omega": [..], "dt"}` | `Rot3::Logmap(Exp((ω−b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | `CustomFactor` |
 //! | `PriorFactorVector3` | `[g]` | `[x,y,z]` | `b − Z` | `PriorFactorVector` (3-d) |
 //! | `BetweenFactorVector3` | `[g_{i−1}, g_i]` | `[0,0,0]` | `b_i − b_{i−1} − Z` | `BetweenFactorVector` (3-d) |
@@ -205,6 +206,12 @@ enum FactorJson {
         noise: NoiseJson,
         robust: Option<RobustJson>,
         gtsam: GtsamPriorJson,
+    },
+    AhrsRotationFactor {
+        keys: Vec<String>,
+        measurement: QuatJson,
+        noise: NoiseJson,
+        robust: Option<RobustJson>,
     },
     GyroRotationFactor {
         keys: Vec<String>,
@@ -492,6 +499,17 @@ fn factor_json(f: &Factor, initial: &Values) -> FactorJson {
                 gtsam,
             }
         }
+        FactorKind::AhrsRotation { measured, .. } => {
+            let q = measured.quaternion();
+            FactorJson::AhrsRotationFactor {
+                keys,
+                measurement: QuatJson {
+                    quaternion: [q.w, q.i, q.j, q.k],
+                },
+                noise,
+                robust,
+            }
+        }
         FactorKind::Gyro { omega, dt, .. } => FactorJson::GyroRotationFactor {
             keys,
             measurement: GyroJson {
@@ -701,6 +719,23 @@ fn factor_from(f: &FactorJson, i: usize) -> Result<Factor, SmootherError> {
             (
                 FactorKind::Rotation {
                     key: pose_key(&keys[0], w)?,
+                    measured: quat(measurement.quaternion, w)?,
+                },
+                noise,
+                robust,
+            )
+        }
+        FactorJson::AhrsRotationFactor {
+            keys,
+            measurement,
+            noise,
+            robust,
+        } => {
+            arity(keys, 2, w)?;
+            (
+                FactorKind::AhrsRotation {
+                    key: pose_key(&keys[0], w)?,
+                    bias: bias_key(&keys[1], w)?,
                     measured: quat(measurement.quaternion, w)?,
                 },
                 noise,

@@ -18,6 +18,7 @@
 //! | PCC coupling | `B(i), T(i)` | `Log(Z⁻¹ B⁻¹ T)`, `Z = FK(u_i)` (6) | `BetweenFactorPose3` |
 //! | anchor | `X(i−1), X(i)` | `Log(X(i−1)⁻¹ X(i))`, `Z = I` (6) | `BetweenFactorPose3` |
 //! | IMU orientation | `X` | `Log(R_Zᵀ R)` (3) | `PoseRotationPrior<Pose3>` |
+//! | AHRS orientation with bias | `X, G` | `Log(Exp(b) R R_Zᵀ)` (3, world axes) | custom |
 //! | gyro | `X(i−1), X(i), G(i−1)` | `Log(Exp((ω − b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | custom |
 //! | bias prior | `G` | `b − b̄` (3) | `PriorFactor<Vector3>` |
 //! | bias random walk | `G(i−1), G(i)` | `b_i − b_{i−1}` (3) | `BetweenFactor<Vector3>`, `Z = 0` |
@@ -31,6 +32,11 @@
 //! * between: `∂r/∂ξ_j = J_r⁻¹(r)`, `∂r/∂ξ_i = −J_r⁻¹(r) Ad(X_j⁻¹ X_i)`
 //!   (GTSAM `BetweenFactor`); prior: `J_r⁻¹(r)`;
 //! * IMU: `∂r/∂φ = J_r⁻¹(r)`, `∂r/∂ρ = 0`;
+//! * AHRS with bias (`R_Z = Exp(b + n) R`, the world-frame error of
+//!   [`crate::sensors::imu`]; `E = Exp(b) R R_Zᵀ`): `R Exp(δφ) R_Zᵀ =
+//!   R R_Zᵀ Exp(R_Z δφ)` gives `∂r/∂φ = J_r⁻¹(r) R_Z`, and
+//!   `Exp(b + δb) = Exp(b) Exp(J_r(b) δb)` gives
+//!   `∂r/∂b = J_r⁻¹(r) R_Z Rᵀ J_r(b)`;
 //! * gyro: `∂r/∂φ_{i−1} = −J_r⁻¹(r) R_iᵀ R_{i−1}`, `∂r/∂φ_i = J_r⁻¹(r)`,
 //!   `∂r/∂b = J_r⁻¹(r) Eᵀ J_r((ω − b)dt) dt` (Forster et al., "On-manifold
 //!   preintegration", T-RO 2017, for one step);
@@ -90,6 +96,16 @@ pub enum FactorKind {
     Rotation {
         /// The pose.
         key: PoseKey,
+        /// The measured orientation (world frame).
+        measured: UnitQuaternion<f64>,
+    },
+    /// `Log(Exp(b) R R_Zᵀ)`: an AHRS orientation with a slowly varying
+    /// world-frame bias `b` (a bias variable).
+    AhrsRotation {
+        /// The pose.
+        key: PoseKey,
+        /// The AHRS bias at this sample.
+        bias: BiasKey,
         /// The measured orientation (world frame).
         measured: UnitQuaternion<f64>,
     },
@@ -174,6 +190,7 @@ pub fn residual_dim(kind: &FactorKind) -> usize {
     match kind {
         FactorKind::PriorPose { .. } | FactorKind::BetweenPose { .. } => 6,
         FactorKind::Rotation { .. }
+        | FactorKind::AhrsRotation { .. }
         | FactorKind::Gyro { .. }
         | FactorKind::PriorBias { .. }
         | FactorKind::BiasWalk { .. } => 3,
@@ -204,6 +221,21 @@ pub fn between_pose(
 pub fn rotation(x: &Isometry3<f64>, z: &UnitQuaternion<f64>) -> (Vector3<f64>, Matrix3<f64>) {
     let r = log_so3(&(z.inverse() * x.rotation));
     (r, jr_inv_so3(&r))
+}
+
+/// AHRS with bias: `r = Log(Exp(b) R R_Zᵀ)`; returns `(r, ∂r/∂φ, ∂r/∂b)`
+/// (`∂r/∂ρ = 0`).
+pub fn ahrs_rotation(
+    x: &Isometry3<f64>,
+    bias: &Vector3<f64>,
+    z: &UnitQuaternion<f64>,
+) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+    let rel = x.rotation * z.inverse();
+    let r = log_so3(&(exp_so3(bias) * rel));
+    let jri = jr_inv_so3(&r);
+    let rz = z.to_rotation_matrix().into_inner();
+    let rel_t = rel.inverse().to_rotation_matrix().into_inner();
+    (r, jri * rz, jri * rel_t * jr_so3(bias))
 }
 
 /// Gyro: `r = Log(Exp((ω − b)dt)⁻¹ R_iᵀ R_j)`; returns
@@ -259,6 +291,7 @@ impl Factor {
             | FactorKind::Rotation { key, .. }
             | FactorKind::Wall { key, .. } => vec![Key::Pose(*key)],
             FactorKind::BetweenPose { from, to, .. } => vec![Key::Pose(*from), Key::Pose(*to)],
+            FactorKind::AhrsRotation { key, bias, .. } => vec![Key::Pose(*key), Key::Bias(*bias)],
             FactorKind::Gyro { from, to, bias, .. } => {
                 vec![Key::Pose(*from), Key::Pose(*to), Key::Bias(*bias)]
             }
@@ -280,6 +313,10 @@ impl Factor {
             FactorKind::BetweenPose { from, to, .. } => {
                 p(from);
                 p(to)
+            }
+            FactorKind::AhrsRotation { key, bias, .. } => {
+                p(key);
+                q(bias)
             }
             FactorKind::Gyro { from, to, bias, .. } => {
                 p(from);
@@ -340,6 +377,16 @@ impl Factor {
                 set(0, Key::Pose(*key), pad33(&j));
                 pad3(&r)
             }
+            FactorKind::AhrsRotation {
+                key,
+                bias,
+                measured,
+            } => {
+                let (r, jp, jb) = ahrs_rotation(pose(key)?, values.bias(bias)?, measured);
+                set(0, Key::Pose(*key), pad33(&jp));
+                set(1, Key::Bias(*bias), pad33(&jb));
+                pad3(&r)
+            }
             FactorKind::Gyro {
                 from,
                 to,
@@ -376,7 +423,9 @@ impl Factor {
         };
         let n = match &self.kind {
             FactorKind::Gyro { .. } => 3,
-            FactorKind::BetweenPose { .. } | FactorKind::BiasWalk { .. } => 2,
+            FactorKind::BetweenPose { .. }
+            | FactorKind::BiasWalk { .. }
+            | FactorKind::AhrsRotation { .. } => 2,
             _ => 1,
         };
         for k in jac.keys.iter_mut().skip(n) {
@@ -396,6 +445,13 @@ impl Factor {
             FactorKind::Rotation { key, measured } => {
                 pad3(&log_so3(&(measured.inverse() * pose(key)?.rotation)))
             }
+            FactorKind::AhrsRotation {
+                key,
+                bias,
+                measured,
+            } => pad3(&log_so3(
+                &(exp_so3(values.bias(bias)?) * pose(key)?.rotation * measured.inverse()),
+            )),
             FactorKind::Gyro {
                 from,
                 to,
@@ -594,6 +650,36 @@ mod tests {
                 assert!((nb - jb).amax() < 1e-8, "{}", (nb - jb).amax());
             }
         }
+    }
+
+    #[test]
+    fn ahrs_rotation_jacobians() {
+        for (x, _, z) in poses() {
+            for bias in [Vector3::new(0.01, 0.02, -0.03), Vector3::zeros()] {
+                let (_, jp, jb) = ahrs_rotation(&x, &bias, &z.rotation);
+                let np = num_pose(&x, |x| ahrs_rotation(x, &bias, &z.rotation).0);
+                let nb = num_vec(&bias, |b| ahrs_rotation(&x, b, &z.rotation).0);
+                assert!((np.fixed_view::<3, 3>(0, 0) - jp).amax() < 1e-8);
+                assert!(np.fixed_view::<3, 3>(0, 3).amax() < 1e-9);
+                assert!((nb - jb).amax() < 1e-8, "{}", (nb - jb).amax());
+            }
+        }
+    }
+
+    #[test]
+    fn ahrs_residual_is_minus_the_noise_at_the_true_bias() {
+        // R̃ = Exp(b + n) R: at the true pose and bias the residual is −n,
+        // up to the BCH term ½ b × n (~1e-6 here)
+        let x = pose([0.2, -0.1, 0.3, 0.0, 0.0, 0.0]);
+        let b = Vector3::new(0.002, -0.001, 0.004);
+        let n = Vector3::new(1e-4, 2e-4, -3e-4);
+        let z = exp_so3(&(b + n)) * x.rotation;
+        let (r, _, _) = ahrs_rotation(&x, &b, &z);
+        assert!((r + n).amax() < 2e-6, "{r:?}");
+        assert!(
+            (r + n).amax() > 1e-9,
+            "the BCH term is there: not a tautology"
+        );
     }
 
     #[test]

@@ -91,7 +91,7 @@ impl FixedLag {
             dt,
             prior: *prior,
             pipe: pipe.cloned(),
-            layout: Layout { bias: cfg.use_gyro },
+            layout: cfg.layout(),
             window: None,
             offset: 0,
             skipped: 0,

@@ -24,7 +24,11 @@
 //! (rotation first, body frame, `R` the rotation of `FK(u)`). Hence
 //! `J_u = [Rᵀ J_ω; Rᵀ J_v]` and `Σ = J_u σ_u² J_uᵀ + diag(floor²)`; the
 //! floor covers model mismatch and keeps `Σ` positive definite when
-//! `3N < 6`.
+//! `3N < 6`. With a calibration prior `σ_c` ([`SmootherConfig::calibration`])
+//! the coupling also carries `J_c diag(σ_c²) J_cᵀ`, `J_c` the body-frame
+//! calibration Jacobian of [`crate::estimation::model::relative_jacobians`]
+//! (treated as independent per sample: a conservative "consider" term, not
+//! estimated).
 //!
 //! **Initial values** are IMU-aided dead reckoning ([`predict`]):
 //! `B(0)` = the prior, `T(0) = B(0) FK(u₀)`; then the anchored disk keeps
@@ -169,7 +173,8 @@ impl FactorGraph {
             let finite = match &f.kind {
                 FactorKind::PriorPose { measured, .. }
                 | FactorKind::BetweenPose { measured, .. } => iso_finite(measured),
-                FactorKind::Rotation { measured, .. } => {
+                FactorKind::Rotation { measured, .. }
+                | FactorKind::AhrsRotation { measured, .. } => {
                     measured.coords.iter().all(|v| v.is_finite())
                 }
                 FactorKind::Gyro { omega, dt, .. } => {
@@ -543,6 +548,23 @@ pub fn coupling(
     for (k, f) in cfg.coupling_floor.iter().enumerate() {
         cov[(k, k)] += f * f;
     }
+    if let Some(c) = cfg.calibration {
+        let n = model.sections.len();
+        let mut jt = crate::estimation::model::TangentJac::zeros(3 * n);
+        let mut jc = crate::estimation::model::TangentJac::zeros(3 * n);
+        crate::estimation::model::relative_jacobians(
+            &model.sections,
+            End::Bottom,
+            tendons,
+            &[],
+            &mut jt,
+            Some(&mut jc),
+        );
+        for col in 0..3 * n {
+            let v = jc.column(col);
+            cov += v * v.transpose() * (c[col % 3] * c[col % 3]);
+        }
+    }
     Ok((fk, Gaussian::from_covariance(&cov)?))
 }
 
@@ -661,10 +683,15 @@ pub(crate) fn append_sample(
     for (disk, q) in [(End::Bottom, &s.imu_bottom), (End::Top, &s.imu_top)] {
         if let Some(q) = q {
             if finite_quat(q) {
+                let key = PoseKey::new(disk, i);
                 out.push(Factor {
-                    kind: FactorKind::Rotation {
-                        key: PoseKey::new(disk, i),
-                        measured: *q,
+                    kind: match cfg.ahrs_bias {
+                        Some(_) => FactorKind::AhrsRotation {
+                            key,
+                            bias: g(disk, i),
+                            measured: *q,
+                        },
+                        None => FactorKind::Rotation { key, measured: *q },
                     },
                     noise: Gaussian::from_sigmas(&cfg.imu_sigmas)?,
                     robust: cfg.imu_robust,
@@ -676,7 +703,10 @@ pub(crate) fn append_sample(
     }
     if ctx.layout.bias && i > 0 {
         let gyro_sigma = cfg.gyro_noise_density * ctx.dt.sqrt();
-        let walk_sigma = cfg.bias_walk * ctx.dt.sqrt();
+        let walk = match cfg.ahrs_bias {
+            Some(a) => Gaussian::from_sigmas(&a.walk.map(|w| w * ctx.dt.sqrt()))?,
+            None => Gaussian::isotropic(3, cfg.bias_walk * ctx.dt.sqrt())?,
+        };
         for (disk, w) in [(End::Bottom, &s.gyro_bottom), (End::Top, &s.gyro_top)] {
             if let Some(w) = w {
                 if w.iter().all(|v| v.is_finite()) {
@@ -700,7 +730,7 @@ pub(crate) fn append_sample(
                     from: g(disk, i - 1),
                     to: g(disk, i),
                 },
-                noise: Gaussian::isotropic(3, walk_sigma)?,
+                noise: walk.clone(),
                 robust: Robust::None,
             });
         }
@@ -752,7 +782,10 @@ pub(crate) fn prior_factors(
                     key: g(disk, 0),
                     measured: nalgebra::Vector3::zeros(),
                 },
-                noise: Gaussian::isotropic(3, cfg.bias_prior_sigma)?,
+                noise: match cfg.ahrs_bias {
+                    Some(a) => Gaussian::from_sigmas(&a.prior)?,
+                    None => Gaussian::isotropic(3, cfg.bias_prior_sigma)?,
+                },
                 robust: Robust::None,
             });
         }
@@ -779,7 +812,7 @@ pub fn build_graph(
     if !(dt.is_finite() && dt > 0.0) {
         return Err(bad("dt", dt, "must be finite and > 0"));
     }
-    let layout = Layout { bias: cfg.use_gyro };
+    let layout = cfg.layout();
     let ctx = SampleContext {
         model,
         cfg,

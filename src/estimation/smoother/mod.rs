@@ -147,6 +147,17 @@ impl GraphSample {
     }
 }
 
+/// The AHRS orientation error as a slowly varying bias (the model of
+/// [`crate::sensors::imu`]: `R̃ = Exp(b + n) R`, `b` a random walk), on
+/// world axes (x, y tilt; z heading).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AhrsBias {
+    /// σ of the initial bias (rad).
+    pub prior: [f64; 3],
+    /// Random walk of the bias (rad/√s).
+    pub walk: [f64; 3],
+}
+
 /// Noise, kernels, solver options and window of the smoother.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SmootherConfig {
@@ -156,6 +167,11 @@ pub struct SmootherConfig {
     pub actuator_sigma: f64,
     /// Floor added to the coupling covariance (model mismatch), rotation (rad) then position (m).
     pub coupling_floor: [f64; 6],
+    /// Prior σ of each section's calibration `[δr, δs, δL]` (relative
+    /// tendon-radius error, relative arc-length error, link offset in m;
+    /// [`crate::estimation::model`]), propagated into every coupling as
+    /// `J_c Σ_c J_cᵀ`; `None`: the model is taken as exact.
+    pub calibration: Option<[f64; 3]>,
     /// Robust kernel of the PCC coupling factors.
     pub coupling_robust: Robust,
     /// Anchor factor sigmas, rotation (rad) then position (m): tight.
@@ -169,6 +185,12 @@ pub struct SmootherConfig {
     pub imu_robust: Robust,
     /// Use gyro rates (adds bias variables: 18-dimensional sample blocks).
     pub use_gyro: bool,
+    /// Estimate the AHRS orientation bias: the IMU factors become
+    /// `AhrsRotation` factors on the pose and a bias variable per disk
+    /// (18-dimensional blocks), with `imu_sigmas` the white noise on world
+    /// axes. Exclusive with `use_gyro` (the bias slots hold one or the
+    /// other).
+    pub ahrs_bias: Option<AhrsBias>,
     /// Gyro white-noise density (rad/s/√Hz): the rotation increment over
     /// `dt` has σ = density · √dt.
     pub gyro_noise_density: f64,
@@ -196,11 +218,13 @@ impl Default for SmootherConfig {
             prior_sigmas: [0.1 * deg, 0.1 * deg, 0.1 * deg, 1e-4, 1e-4, 1e-4],
             actuator_sigma: 2e-4,
             coupling_floor: [0.05 * deg, 0.05 * deg, 0.05 * deg, 5e-5, 5e-5, 5e-5],
+            calibration: None,
             coupling_robust: Robust::None,
             anchor_sigmas: [1e-3 * deg, 1e-3 * deg, 1e-3 * deg, 1e-6, 1e-6, 1e-6],
             imu_sigmas: [1.0 * deg, 1.0 * deg, 1.0 * deg],
             imu_robust: Robust::Huber(2.8),
             use_gyro: false,
+            ahrs_bias: None,
             gyro_noise_density: 3e-4,
             gyro_robust: Robust::None,
             bias_prior_sigma: 0.02,
@@ -218,6 +242,13 @@ impl Default for SmootherConfig {
 }
 
 impl SmootherConfig {
+    /// The variable layout: bias variables with gyro or AHRS biases.
+    pub fn layout(&self) -> Layout {
+        Layout {
+            bias: self.use_gyro || self.ahrs_bias.is_some(),
+        }
+    }
+
     /// Check every field (sigmas finite and > 0, valid kernels, window ≥ 2).
     pub fn validate(&self) -> Result<(), SmootherError> {
         let pos = |v: &f64| v.is_finite() && *v > 0.0;
@@ -248,6 +279,31 @@ impl SmootherConfig {
                 return fail(
                     name,
                     format!("{vals:?}"),
+                    "every sigma must be finite and > 0",
+                );
+            }
+        }
+        if let Some(c) = self.calibration
+            && !c.iter().all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return fail(
+                "calibration",
+                format!("{c:?}"),
+                "every σ must be finite and ≥ 0",
+            );
+        }
+        if let Some(a) = self.ahrs_bias {
+            if self.use_gyro {
+                return fail(
+                    "ahrs_bias",
+                    format!("{a:?}"),
+                    "cannot be estimated together with gyro biases (use_gyro)",
+                );
+            }
+            if !a.prior.iter().chain(&a.walk).all(pos) {
+                return fail(
+                    "ahrs_bias",
+                    format!("{a:?}"),
                     "every sigma must be finite and > 0",
                 );
             }
