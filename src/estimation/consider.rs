@@ -38,11 +38,13 @@ use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
 
 use super::model::{TangentJac, relative_jacobians};
 use super::smoother::{
-    BetweenRole, FactorGraph, FactorKind, Key, SmootherError, Values, block::BlockSystem,
+    BetweenRole, ConsiderModel, Factor, FactorGraph, FactorKind, Key, SmootherError, Values,
+    block::BlockSystem,
 };
 use super::track::Inputs;
 use crate::gait::End;
 use crate::model::RobotModel;
+use crate::pipe::Pipe;
 use crate::sensors::imu::AhrsSpec;
 
 /// The consider parameters' prior σ.
@@ -189,120 +191,168 @@ fn params(model: &RobotModel, seg: &Segments, src: &Sources) -> Vec<(f64, Param)
 /// Per sample, the bottom and the top disk's 6 × 6 covariance.
 pub type PerDisk = (Vec<Matrix6<f64>>, Vec<Matrix6<f64>>);
 
-/// Consider covariances (6 × 6, rotation first) of the bottom and top pose
-/// at every sample of `graph`'s optimum `values`. `graph` must have been
-/// built from `inputs` with `model` (one coupling per sample).
-pub fn covariances(
-    graph: &FactorGraph,
-    values: &Values,
-    model: &RobotModel,
-    inputs: &Inputs,
-    src: &Sources,
-) -> Result<PerDisk, SmootherError> {
-    let n = graph.len();
-    let layout = values.layout;
-    let d = layout.dim();
-    let seg = Segments::of(inputs);
-    let list = params(model, &seg, src);
-    let zero = (vec![Matrix6::zeros(); n], vec![Matrix6::zeros(); n]);
-    if list.is_empty() || n == 0 {
-        return Ok(zero);
+/// The consider parameters of a run and their effect on the graph's
+/// residuals.
+#[derive(Debug, Clone)]
+pub struct Consider {
+    model: RobotModel,
+    inputs: Inputs,
+    seg: Segments,
+    list: Vec<(f64, Param)>,
+}
+
+impl Consider {
+    /// The parameters of `src` for a run with these inputs.
+    pub fn new(model: &RobotModel, inputs: &Inputs, src: &Sources) -> Self {
+        let seg = Segments::of(inputs);
+        let list = params(model, &seg, src);
+        Consider {
+            model: model.clone(),
+            inputs: inputs.clone(),
+            seg,
+            list,
+        }
     }
-    let index_of = |p: &Param| list.iter().position(|(_, q)| q == p);
-    let ns = model.sections.len();
-    // g[k] = Jᵀ ∂r̃/∂p_k
-    let mut g = DMatrix::<f64>::zeros(n * d, list.len());
-    let pipe = graph.pipe();
-    let mut jt = TangentJac::zeros(3 * ns);
-    let mut jc = TangentJac::zeros(3 * ns);
-    for f in graph.factors() {
-        // (param, ∂r/∂p) pairs of this factor
-        let mut dr: Vec<(usize, Vector6<f64>)> = Vec::new();
-        match &f.kind {
-            FactorKind::BetweenPose {
-                role: BetweenRole::Coupling,
-                from,
-                ..
-            } => {
-                let i = from.sample;
-                let Some(step) = inputs.steps.get(i) else {
-                    continue;
-                };
-                relative_jacobians(
-                    &model.sections,
-                    End::Bottom,
-                    &step.commanded,
-                    &[],
-                    &mut jt,
-                    Some(&mut jc),
-                );
-                for (k, (_, p)) in list.iter().enumerate() {
-                    let v: Vector6<f64> = match *p {
-                        Param::Calib { section, comp } => -jc.column(3 * section + comp),
-                        Param::Walk { segment, tendon } => {
+
+    fn index_of(&self, p: &Param) -> Option<usize> {
+        self.list.iter().position(|(_, q)| q == p)
+    }
+}
+
+impl ConsiderModel for Consider {
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    fn sigma(&self, k: usize) -> f64 {
+        self.list[k].0
+    }
+
+    fn accumulate(
+        &self,
+        factors: &[Factor],
+        values: &Values,
+        pipe: Option<&Pipe>,
+        offset: usize,
+        g: &mut DMatrix<f64>,
+    ) {
+        let layout = values.layout;
+        let d = layout.dim();
+        let ns = self.model.sections.len();
+        let seg = &self.seg;
+        let mut jt = TangentJac::zeros(3 * ns);
+        let mut jc = TangentJac::zeros(3 * ns);
+        for f in factors {
+            // (param, ∂r/∂p) pairs of this factor
+            let mut dr: Vec<(usize, Vector6<f64>)> = Vec::new();
+            match &f.kind {
+                FactorKind::BetweenPose {
+                    role: BetweenRole::Coupling,
+                    from,
+                    ..
+                } => {
+                    let i = offset + from.sample;
+                    let Some(step) = self.inputs.steps.get(i) else {
+                        continue;
+                    };
+                    relative_jacobians(
+                        &self.model.sections,
+                        End::Bottom,
+                        &step.commanded,
+                        &[],
+                        &mut jt,
+                        Some(&mut jc),
+                    );
+                    for (k, (_, p)) in self.list.iter().enumerate() {
+                        let v: Vector6<f64> = match *p {
+                            Param::Calib { section, comp } => -jc.column(3 * section + comp),
+                            Param::Walk { segment, tendon } => {
+                                let w = seg.weight(i, segment);
+                                if w == 0.0 {
+                                    continue;
+                                }
+                                -jt.column(tendon) * w
+                            }
+                            _ => continue,
+                        };
+                        dr.push((k, v));
+                    }
+                }
+                FactorKind::Rotation { key, measured } => {
+                    let i = offset + key.sample;
+                    if i >= seg.index.len() {
+                        continue;
+                    }
+                    let disk = usize::from(key.disk == End::Top);
+                    let rzt = measured.inverse().to_rotation_matrix().into_inner();
+                    for axis in 0..3 {
+                        let col = -(rzt * Vector3::ith(axis, 1.0));
+                        let v = Vector6::new(col.x, col.y, col.z, 0.0, 0.0, 0.0);
+                        if let Some(k) = self.index_of(&Param::BiasStart { disk, axis }) {
+                            dr.push((k, v));
+                        }
+                        for segment in 0..=seg.index[i] {
                             let w = seg.weight(i, segment);
                             if w == 0.0 {
                                 continue;
                             }
-                            -jt.column(tendon) * w
+                            if let Some(k) = self.index_of(&Param::BiasStep {
+                                disk,
+                                segment,
+                                axis,
+                            }) {
+                                dr.push((k, v * w));
+                            }
                         }
-                        _ => continue,
+                    }
+                }
+                _ => continue,
+            }
+            if dr.is_empty() {
+                continue;
+            }
+            let Some(lin) = f.linearize(values, pipe) else {
+                continue;
+            };
+            let r = f.residual(values, pipe).unwrap_or_else(Vector6::zeros);
+            let sw = f.robust.weight(f.noise.whiten(&r).norm()).sqrt();
+            for (k, v) in dr {
+                let wv = f.noise.whiten(&v) * sw;
+                for (key, blk) in lin.blocks.iter().flatten() {
+                    let Some(off) = layout.offset(key) else {
+                        continue;
                     };
-                    dr.push((k, v));
-                }
-            }
-            FactorKind::Rotation { key, measured } => {
-                let i = key.sample;
-                let disk = usize::from(key.disk == End::Top);
-                let rzt = measured.inverse().to_rotation_matrix().into_inner();
-                for axis in 0..3 {
-                    let col = -(rzt * Vector3::ith(axis, 1.0));
-                    let v = Vector6::new(col.x, col.y, col.z, 0.0, 0.0, 0.0);
-                    if let Some(k) = index_of(&Param::BiasStart { disk, axis }) {
-                        dr.push((k, v));
-                    }
-                    for segment in 0..=seg.index[i.min(seg.index.len() - 1)] {
-                        let w = seg.weight(i, segment);
-                        if w == 0.0 {
-                            continue;
+                    let base = key_sample(key) * d + off;
+                    for c in 0..key.dim() {
+                        let mut acc = 0.0;
+                        for row in 0..lin.dim {
+                            acc += blk[(row, c)] * wv[row];
                         }
-                        if let Some(k) = index_of(&Param::BiasStep {
-                            disk,
-                            segment,
-                            axis,
-                        }) {
-                            dr.push((k, v * w));
-                        }
+                        g[(base + c, k)] += acc;
                     }
-                }
-            }
-            _ => continue,
-        }
-        if dr.is_empty() {
-            continue;
-        }
-        let Some(lin) = f.linearize(values, pipe) else {
-            continue;
-        };
-        let r = f.residual(values, pipe).unwrap_or_else(Vector6::zeros);
-        let sw = f.robust.weight(f.noise.whiten(&r).norm()).sqrt();
-        for (k, v) in dr {
-            let wv = f.noise.whiten(&v) * sw;
-            for (key, blk) in lin.blocks.iter().flatten() {
-                let Some(off) = layout.offset(key) else {
-                    continue;
-                };
-                let base = key_sample(key) * d + off;
-                for c in 0..key.dim() {
-                    let mut acc = 0.0;
-                    for row in 0..lin.dim {
-                        acc += blk[(row, c)] * wv[row];
-                    }
-                    g[(base + c, k)] += acc;
                 }
             }
         }
     }
+}
+
+/// Consider covariances (6 × 6, rotation first) of the bottom and top pose
+/// at every sample of `graph`'s optimum `values` (`graph` built from the
+/// inputs `consider` was made with).
+pub fn covariances(
+    graph: &FactorGraph,
+    values: &Values,
+    consider: &Consider,
+) -> Result<PerDisk, SmootherError> {
+    let n = graph.len();
+    let d = values.layout.dim();
+    let zero = (vec![Matrix6::zeros(); n], vec![Matrix6::zeros(); n]);
+    if consider.len() == 0 || n == 0 {
+        return Ok(zero);
+    }
+    // g[k] = Jᵀ ∂r̃/∂p_k
+    let mut g = DMatrix::<f64>::zeros(n * d, consider.len());
+    consider.accumulate(graph.factors(), values, graph.pipe(), 0, &mut g);
     let mut sys = BlockSystem::zeros(n, d);
     graph.linearize(values, &mut sys)?;
     let chol = sys
@@ -310,7 +360,8 @@ pub fn covariances(
         .map_err(|sample| SmootherError::NotPositiveDefinite { sample })?;
     let (mut cb, mut ct) = zero;
     let mut col = vec![0.0; n * d];
-    for (k, (sigma, _)) in list.iter().enumerate() {
+    for k in 0..consider.len() {
+        let sigma = consider.sigma(k);
         col.copy_from_slice(g.column(k).as_slice());
         chol.solve_in_place(&mut col);
         // ∂x*/∂p = −H⁻¹ g: the sign cancels in the outer product

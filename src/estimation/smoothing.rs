@@ -240,7 +240,11 @@ pub fn batch(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let cov = sol.marginals()?;
     let n = sol.bottom.len();
     let (cb, ct) = match p.sources() {
-        Some(src) => super::consider::covariances(&graph, &sol.values, p.model, p.inputs, &src)?,
+        Some(src) => super::consider::covariances(
+            &graph,
+            &sol.values,
+            &super::consider::Consider::new(p.model, p.inputs, &src),
+        )?,
         None => (vec![Matrix6::zeros(); n], vec![Matrix6::zeros(); n]),
     };
     let mut track = Track::new("smoother", n);
@@ -265,6 +269,11 @@ pub fn fixed_lag(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let (samples, skipped) = p.samples(&cfg);
     let pipe = p.pipe.filter(|_| p.spec.smoother.wall);
     let mut lag = FixedLag::new(p.model, p.inputs.dt, &p.inputs.initial, &cfg, pipe)?;
+    if let Some(src) = p.sources() {
+        lag = lag.with_consider(std::sync::Arc::new(super::consider::Consider::new(
+            p.model, p.inputs, &src,
+        )));
+    }
     let mut track = Track::new("fixed_lag", samples.len());
     for s in &samples {
         let e = lag.push(s)?;

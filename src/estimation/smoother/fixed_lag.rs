@@ -31,7 +31,7 @@ use super::graph::{
 };
 use super::marginals::last_block;
 use super::variables::{Layout, SampleState, Values};
-use super::{GraphSample, SmootherConfig, SmootherError};
+use super::{ConsiderModel, GraphSample, SmootherConfig, SmootherError};
 use crate::model::RobotModel;
 use crate::pipe::Pipe;
 
@@ -65,6 +65,17 @@ pub struct FixedLag {
     /// Global index of the window's first sample.
     offset: usize,
     skipped: usize,
+    /// Consider parameters, if any, with `Jᵀ ∂r̃/∂p` of the window's
+    /// factors (rows: the window's tangent) and of the marginal prior
+    /// (rows: its sample's block).
+    consider: Option<ConsiderState>,
+}
+
+#[derive(Debug, Clone)]
+struct ConsiderState {
+    model: std::sync::Arc<dyn ConsiderModel>,
+    window: DMatrix<f64>,
+    prior: DMatrix<f64>,
 }
 
 impl FixedLag {
@@ -95,7 +106,26 @@ impl FixedLag {
             window: None,
             offset: 0,
             skipped: 0,
+            consider: None,
         })
+    }
+
+    /// Carry the uncertainty of `model`'s parameters in every emitted
+    /// covariance: after each update the window's `G = Jᵀ ∂r̃/∂p` is
+    /// assembled at the new estimate, plus the marginal prior's part, which
+    /// marginalisation keeps as the Schur complement of the gradient's
+    /// sensitivity (`G' = G₁ − Uᵀ L₀⁻¹ G₀`, like the prior's `g'`); the
+    /// newest sample's consider covariance is `Σ_k σ_k² s_k s_kᵀ`, `s_k` the
+    /// newest block of `H⁻¹ G_k` (from the newest rows of `H⁻¹`: 12 solves).
+    pub fn with_consider(mut self, model: std::sync::Arc<dyn ConsiderModel>) -> Self {
+        let p = model.len();
+        let d = self.layout.dim();
+        self.consider = Some(ConsiderState {
+            model,
+            window: DMatrix::zeros(0, p),
+            prior: DMatrix::zeros(d, p),
+        });
+        self
     }
 
     /// Samples pushed so far.
@@ -177,21 +207,22 @@ impl FixedLag {
         let d = self.layout.dim();
         let mut sys = BlockSystem::zeros(n, d);
         window.linearize(&rep.values, &mut sys)?;
-        let cov = sys.factor(0.0).map(|f| last_block(&f)).map_err(|s| {
-            SmootherError::NotPositiveDefinite {
+        let chol = sys
+            .factor(0.0)
+            .map_err(|s| SmootherError::NotPositiveDefinite {
                 sample: self.offset + s,
-            }
-        });
-        let cov = match cov {
+            });
+        let chol = match chol {
             Ok(c) => c,
             Err(e) => {
                 self.window = Some(window);
                 return Err(e);
             }
         };
+        let cov = last_block(&chol);
         let sub = |o: usize| Matrix6::from_fn(|r, c| cov[(o + c) * d + o + r]);
         let newest = rep.values.samples[n - 1];
-        let est = Estimate {
+        let mut est = Estimate {
             index: self.offset + n - 1,
             bottom: newest.bottom,
             top: newest.top,
@@ -199,6 +230,43 @@ impl FixedLag {
             cov_top: sub(6),
             iterations: rep.iterations,
         };
+        if let Some(c) = &mut self.consider {
+            let p = c.model.len();
+            let mut grown = DMatrix::zeros(n * d, p);
+            c.model.accumulate(
+                window.factors(),
+                &rep.values,
+                self.pipe.as_ref(),
+                self.offset,
+                &mut grown,
+            );
+            c.window = grown;
+            // the newest poses' rows of H⁻¹ (12 solves, by symmetry its
+            // columns), then s = (H⁻¹)_{newest, :} G for every parameter
+            let o = (n - 1) * d;
+            let mut rows = DMatrix::zeros(n * d, 12);
+            let mut col = vec![0.0; n * d];
+            for r in 0..12 {
+                col.fill(0.0);
+                col[o + r] = 1.0;
+                chol.solve_in_place(&mut col);
+                rows.column_mut(r).copy_from_slice(&col);
+            }
+            let mut g = c.window.clone();
+            for k in 0..p {
+                for r in 0..d {
+                    g[(r, k)] += c.prior[(r, k)];
+                }
+            }
+            let sens = rows.transpose() * g;
+            for k in 0..p {
+                let s2 = c.model.sigma(k).powi(2);
+                let b = nalgebra::Vector6::from_fn(|r, _| sens[(r, k)]);
+                let t = nalgebra::Vector6::from_fn(|r, _| sens[(6 + r, k)]);
+                est.cov_bottom += b * b.transpose() * s2;
+                est.cov_top += t * t.transpose() * s2;
+            }
+        }
         let res = if n > self.cfg.window {
             self.marginalize_oldest(&mut window)
         } else {
@@ -251,6 +319,23 @@ impl FixedLag {
             g[c] -= dot(uc, &y0);
         }
         let h = (&h + h.transpose()) * 0.5;
+        if let Some(c) = &mut self.consider {
+            // the old factors' part of the sensitivity, at the current values
+            let p = c.model.len();
+            let mut old_g = DMatrix::zeros(2 * d, p);
+            c.model
+                .accumulate(&old, &pair, pipe.as_ref(), self.offset, &mut old_g);
+            let mut prior = DMatrix::zeros(d, p);
+            for k in 0..p {
+                let mut g0: Vec<f64> = (0..d).map(|r| old_g[(r, k)] + c.prior[(r, k)]).collect();
+                forward(&l0, d, &mut g0);
+                for cc in 0..d {
+                    prior[(cc, k)] = old_g[(d + cc, k)] - dot(&u[cc * d..(cc + 1) * d], &g0);
+                }
+            }
+            // (the window's part is reassembled at the next update)
+            c.prior = prior;
+        }
         *marginal = Some(MarginalPrior {
             lin: values.samples[1],
             h,

@@ -58,6 +58,32 @@ pub use robust::Robust;
 pub use solver::{LmOptions, LmReport, Termination};
 pub use variables::{BiasKey, Key, Layout, PoseKey, SampleState, Values};
 
+/// Parameters the graph takes as known whose uncertainty the covariances
+/// should carry (consider analysis: see [`crate::estimation::consider`]).
+/// The fixed-lag smoother propagates their effect through its
+/// marginalisation ([`FixedLag::with_consider`]).
+pub trait ConsiderModel: std::fmt::Debug + Send + Sync {
+    /// Number of parameters.
+    fn len(&self) -> usize;
+    /// True without parameters.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Prior σ of parameter `k`.
+    fn sigma(&self, k: usize) -> f64;
+    /// Add `Jᵀ ∂r̃/∂p` of `factors` at `values` into `g` (rows: the
+    /// tangent of `values`, one column per parameter); `offset` is the
+    /// global index of `values`' first sample.
+    fn accumulate(
+        &self,
+        factors: &[Factor],
+        values: &Values,
+        pipe: Option<&crate::pipe::Pipe>,
+        offset: usize,
+        g: &mut nalgebra::DMatrix<f64>,
+    );
+}
+
 /// Errors of the smoother. Bad input is reported, never a panic.
 #[derive(Debug, thiserror::Error)]
 pub enum SmootherError {
