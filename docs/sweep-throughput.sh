@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sweep throughput and memory: 1,000 runs of estimate-climb with the
-# analytic contact (no plots) on 1 and 2 jobs, and the peak RSS for
+# analytic contact and the EKF (no plots) on 1 and 2 jobs, and the peak RSS for
 # N = 100 and N = 1,000. Needs GNU time (/usr/bin/time) and awk. Run it on a quiet
 # machine: other load changes the figures.
 #
@@ -8,12 +8,13 @@
 set -euo pipefail
 KRESLING=${KRESLING:-target/release/kresling}
 SCENE=${SCENE:-scenes/estimate-climb.toml}
+ESTIMATORS=${ESTIMATORS:-ekf}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 
 measure() { # seeds jobs -> "wall_s cpu_s rss_kib"
     /usr/bin/time -f '%e %U %S %M' -o "$OUT/time" \
-        "$KRESLING" sweep "$SCENE" --contact analytic --seeds "$1" --jobs "$2" \
+        "$KRESLING" sweep "$SCENE" --contact analytic --estimators "$ESTIMATORS" --seeds "$1" --jobs "$2" \
         --out "$OUT/s$1-j$2" --no-plots --quiet > /dev/null
     read -r wall user sys rss < "$OUT/time"
     echo "$wall $(awk "BEGIN{print $user + $sys}") $rss"

@@ -393,3 +393,65 @@ fn ctrl_c_leaves_complete_files_for_the_finished_runs() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// A scene with IMUs sweeps its estimators too: every estimator metric is
+/// a column of `sweep.csv` and a statistic of `sweep.json`, the RMSE gets
+/// a histogram, `--estimators` picks which run, and a bad name is bad input.
+#[test]
+fn estimator_metrics_are_swept_and_estimators_can_be_chosen() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("sw");
+    ok(&[
+        "sweep",
+        "scenes/estimate-climb.toml",
+        "--seeds",
+        "3",
+        "--contact",
+        "analytic",
+        "--estimators",
+        "ekf,eskf",
+        "--quiet",
+        "--out",
+        s(&out),
+    ]);
+    let csv = text(&out.join("sweep.csv"));
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for want in [
+        "estimators.ekf.rmse_position",
+        "estimators.ekf.nees_in_bounds",
+        "estimators.eskf.rmse_orientation_deg",
+    ] {
+        assert!(header.contains(&want), "{want} not in {header:?}");
+    }
+    assert!(!header.iter().any(|h| h.contains("smoother")), "{header:?}");
+    let col = header
+        .iter()
+        .position(|h| *h == "estimators.ekf.rmse_position")
+        .unwrap();
+    for row in csv.lines().skip(1) {
+        let v: f64 = row.split(',').nth(col).unwrap().parse().unwrap();
+        assert!(v > 1e-4 && v < 0.02, "EKF RMSE {v} m");
+    }
+    let st = json(&out.join("sweep.json"));
+    assert!(
+        st["metrics"]["estimators.eskf.rmse_position"]["mean"].is_f64(),
+        "{st}"
+    );
+    assert!(
+        out.join("plots/hist-estimators.ekf.rmse_position.png")
+            .is_file()
+    );
+    let bad = kresling(&[
+        "sweep",
+        "scenes/estimate-climb.toml",
+        "--seeds",
+        "1",
+        "--estimators",
+        "kalman",
+        "--quiet",
+        "--out",
+        s(&d.path().join("bad")),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("kalman"));
+}

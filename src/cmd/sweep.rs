@@ -45,6 +45,10 @@ pub struct SweepArgs {
     /// Override the scene's contact model.
     #[arg(long, value_enum)]
     contact: Option<ContactArg>,
+    /// Run only these estimators (comma-separated: model_only, imu_only,
+    /// ekf, eskf, smoother, fixed_lag), overriding `[estimators] run`.
+    #[arg(long, value_delimiter = ',')]
+    estimators: Option<Vec<String>>,
     /// Do not draw plots.
     #[arg(long)]
     no_plots: bool,
@@ -146,6 +150,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         out: a.out,
         resume: a.resume,
         contact: a.contact.map(ModelKind::from),
+        estimators: a.estimators,
         plots: !a.no_plots,
         progress: !a.quiet,
     };

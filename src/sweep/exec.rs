@@ -84,10 +84,10 @@ fn simulate(ctx: &Context<'_>, seed: u64, values: &[f64]) -> Result<run::Summary
         };
         format!("invalid scene: {msg}")
     })?;
-    let (trajectory, summary) = run::simulate(&scene, scene.contact.model, |_, _| {})
+    // with [imu] or [estimators], the estimators run and score too
+    let outcome = run::simulate_and_estimate(&scene, scene.contact.model, |_, _| {})
         .map_err(|e| format!("run failed: {}", rows::one_line(&e.to_string())))?;
-    drop(trajectory);
-    Ok(summary)
+    Ok(outcome.summary)
 }
 
 /// Run `index` of the plan into a record (never fails: a failure is a

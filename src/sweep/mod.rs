@@ -131,6 +131,8 @@ pub struct SweepOptions {
     pub resume: bool,
     /// Contact model override.
     pub contact: Option<ModelKind>,
+    /// Estimators override (`[estimators] run`), e.g. `["ekf"]`.
+    pub estimators: Option<Vec<String>>,
     /// Draw plots.
     pub plots: bool,
     /// Show a progress bar.
@@ -189,6 +191,21 @@ pub fn prepare(opts: &SweepOptions) -> Result<(Plan, toml::Table), SweepError> {
     if let Some(k) = opts.contact {
         set_contact(&mut table, k);
     }
+    if let Some(list) = &opts.estimators {
+        let entry = table
+            .entry("estimators")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let toml::Value::Table(t) = entry {
+            t.insert(
+                "run".into(),
+                toml::Value::Array(
+                    list.iter()
+                        .map(|n| toml::Value::String(n.clone()))
+                        .collect(),
+                ),
+            );
+        }
+    }
     let scene = Scene::from_table(&opts.scene, &table)?;
     let first = opts.first_seed.unwrap_or(scene.seed);
     if first
@@ -215,7 +232,15 @@ pub fn prepare(opts: &SweepOptions) -> Result<(Plan, toml::Table), SweepError> {
     let plan = Plan {
         scene: scene.name.clone(),
         scene_file: opts.scene.display().to_string(),
-        inputs_hash: plan::fnv1a64(&[&bytes, &robot]),
+        inputs_hash: plan::fnv1a64(&[
+            &bytes,
+            &robot,
+            opts.estimators
+                .as_ref()
+                .map(|l| l.join(","))
+                .unwrap_or_default()
+                .as_bytes(),
+        ]),
         contact: scene.contact.model.name().into(),
         seeds: Seeds {
             first,
