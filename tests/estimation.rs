@@ -87,31 +87,25 @@ fn acceptance_over_20_seeds_on_estimate_climb() {
         model[0]
     );
     assert!(eskf[2] >= 0.9, "ESKF NEES in bounds {}", eskf[2]);
-    // the smoothers (issue 5): position at most the EKF's, the fixed-lag
-    // smoother's between the batch smoother's and the EKF's, consistent
-    // covariances; orientation better than the model alone. (Issue 5 also
-    // asks for orientation at most the EKF's: not met, see the README's
-    // estimation results: the tendon walk is not a graph variable.)
+    // the smoothers (issue 5): the batch smoother at most the EKF's RMSE in
+    // position and orientation, the fixed-lag smoother's between the batch
+    // smoother's and the EKF's, consistent covariances
     let (sm, fl) = (&sums["smoother"], &sums["fixed_lag"]);
-    assert!(
-        sm[0] <= ekf[0],
-        "smoother position {} vs EKF {}",
-        sm[0],
-        ekf[0]
-    );
-    assert!(
-        sm[0] <= fl[0] * (1.0 + 1e-3) && fl[0] <= ekf[0],
-        "fixed-lag position {} not between smoother {} and EKF {}",
-        fl[0],
-        sm[0],
-        ekf[0]
-    );
-    assert!(
-        sm[1] < model[1],
-        "smoother orientation {} vs model_only {}",
-        sm[1],
-        model[1]
-    );
+    for (k, what) in [(0, "position"), (1, "orientation")] {
+        assert!(
+            sm[k] <= ekf[k],
+            "smoother {what} {} vs EKF {}",
+            sm[k],
+            ekf[k]
+        );
+        assert!(
+            sm[k] <= fl[k] * (1.0 + 1e-3) && fl[k] <= ekf[k],
+            "fixed-lag {what} {} not between smoother {} and EKF {}",
+            fl[k],
+            sm[k],
+            ekf[k]
+        );
+    }
     assert!(sm[2] >= 0.9, "smoother NEES in bounds {}", sm[2]);
     assert!(fl[2] >= 0.9, "fixed-lag NEES in bounds {}", fl[2]);
 }

@@ -45,8 +45,12 @@ fn short_run() -> (Scene, Inputs, ImuData) {
     (s, inputs, data)
 }
 
+/// The plain graph (no walk or bias variables: their effect is what the
+/// consider parameters carry), solved to convergence.
 fn tight(spec: &EstimatorsSpec) -> EstimatorsSpec {
     let mut spec = spec.clone();
+    spec.smoother.walk_states = false;
+    spec.smoother.ahrs_bias = false;
     spec.smoother.tolerance = 1e-14;
     spec.smoother.max_iterations = 500;
     // plain least squares: with a kernel in its linear part the optimum's
@@ -276,7 +280,10 @@ fn export_graph_writes_the_solved_graph_and_it_reads_back() {
     for want in [
         "PriorFactorPose3",
         "BetweenFactorPose3",
-        "PoseRotationPrior",
+        "WalkCouplingFactor",
+        "AhrsRotationFactor",
+        "PriorFactorVector3",
+        "BetweenFactorVector3",
     ] {
         assert!(kinds.contains(want), "{want} missing from {kinds:?}");
     }

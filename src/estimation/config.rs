@@ -33,8 +33,9 @@
 //! tolerance = 1e-8        # LM relative cost-decrease tolerance
 //! lag_iterations = 10     # LM cap of each fixed-lag update
 //! use_gyro = true         # gyro factors and bias variables (raw IMU)
-//! ahrs_bias = false       # estimate the AHRS orientation biases (random walks)
+//! ahrs_bias = true        # estimate the AHRS orientation biases (random walks)
 //! consider = true         # calibration, tendon walk, AHRS bias as consider parameters
+//! walk_states = true      # tendon-walk variables in the graph
 //! wall = false            # wall-contact factor on the anchored disk
 //! ```
 //!
@@ -144,6 +145,11 @@ pub struct SmootherSpec {
     /// Estimate each AHRS's orientation bias as a random walk (prior σ and
     /// walk from the IMU model). Ignored when gyro factors are used.
     pub ahrs_bias: bool,
+    /// Tendon-walk variables in the graph (one 3-vector per section and
+    /// sample, a random walk with `[estimators] actuator_walk`; at most 3
+    /// sections): the coupling becomes `T ≈ B·FK(u + w)`. The walk then
+    /// leaves the consider parameters.
+    pub walk_states: bool,
     /// Keep only the white noise in the graph and add the calibration, the
     /// tendon walk and the AHRS bias as consider parameters to the
     /// covariance ([`super::consider`]). Off: they are folded into the
@@ -179,8 +185,9 @@ impl Default for SmootherSpec {
     fn default() -> Self {
         Self {
             imu_sigma: None,
-            ahrs_bias: false,
+            ahrs_bias: true,
             consider: true,
+            walk_states: true,
             kernel: super::smoother::Robust::Huber(2.8),
             coupling_floor: [0.05f64.to_radians(), 5e-5],
             prior_sigma: [1e-5, 1e-6],
@@ -416,5 +423,6 @@ fn read_smoother(e: &Table<'_>, s: &mut SmootherSpec) {
     s.use_gyro = bool_field(e, "use_gyro", s.use_gyro);
     s.ahrs_bias = bool_field(e, "ahrs_bias", s.ahrs_bias);
     s.consider = bool_field(e, "consider", s.consider);
+    s.walk_states = bool_field(e, "walk_states", s.walk_states);
     s.wall = bool_field(e, "wall", s.wall);
 }

@@ -250,7 +250,8 @@ impl ConsiderModel for Consider {
                     role: BetweenRole::Coupling,
                     from,
                     ..
-                } => {
+                }
+                | FactorKind::WalkCoupling { from, .. } => {
                     let i = offset + from.sample;
                     let Some(step) = self.inputs.steps.get(i) else {
                         continue;

@@ -40,16 +40,26 @@ pub fn config(
     imu: Option<&ImuSpec>,
     duration: f64,
     segment: f64,
+    sections: usize,
 ) -> SmootherConfig {
     let s: &SmootherSpec = &spec.smoother;
     let mut cfg = SmootherConfig::default();
     let t = duration.max(0.0);
     // with consider parameters the walks' segment-to-segment part is
     // theirs; the white part keeps the within-segment bridge (T̄/6)
-    let (walk_t, drift_t) = if s.consider {
-        (segment / 6.0, segment / 6.0)
-    } else {
-        (t / 2.0, t / 3.0)
+    let walk_vars = s.walk_states
+        && spec.actuator_walk > 0.0
+        && (1..=super::smoother::variables::MAX_WALK_SECTIONS).contains(&sections);
+    if walk_vars {
+        cfg.walk = Some(spec.actuator_walk);
+        cfg.walk_sections = sections;
+    }
+    let (walk_t, drift_t) = match (walk_vars, s.consider) {
+        // the walk is a variable: the coupling keeps the white noise only
+        (true, true) => (0.0, segment / 6.0),
+        (true, false) => (0.0, t / 3.0),
+        (false, true) => (segment / 6.0, segment / 6.0),
+        (false, false) => (t / 2.0, t / 3.0),
     };
     cfg.actuator_sigma = (spec.actuator_noise.powi(2) + spec.actuator_walk.powi(2) * walk_t)
         .sqrt()
@@ -190,20 +200,32 @@ impl Problem<'_> {
     pub fn config(&self) -> SmootherConfig {
         let seg = super::consider::Segments::of(self.inputs);
         let mean = seg.duration.iter().sum::<f64>() / seg.len().max(1) as f64;
-        config(self.spec, self.imu.map(|(s, _)| s), self.duration(), mean)
+        config(
+            self.spec,
+            self.imu.map(|(s, _)| s),
+            self.duration(),
+            mean,
+            self.model.sections.len(),
+        )
     }
 
     /// The consider sources of the scene (none unless
     /// [`SmootherSpec::consider`]).
     pub fn sources(&self) -> Option<super::consider::Sources> {
         let s = &self.spec.smoother;
+        let cfg = self.config();
         s.consider.then(|| super::consider::Sources {
             calibration: s.calibration.or(self.spec.eskf.calibration),
-            walk: self.spec.actuator_walk,
+            // walk variables carry the walk themselves
+            walk: if cfg.walk.is_some() {
+                0.0
+            } else {
+                self.spec.actuator_walk
+            },
             // estimated AHRS biases are variables, not consider parameters
             ahrs: self
                 .imu
-                .filter(|(m, _)| m.kind.orientation() && self.config().ahrs_bias.is_none())
+                .filter(|(m, _)| m.kind.orientation() && cfg.ahrs_bias.is_none())
                 .map(|(m, _)| m.model.ahrs),
         })
     }

@@ -31,7 +31,10 @@
 //! ```
 //!
 //! Keys are GTSAM symbols (see [`super::variables`]): `b<i>` = `B(i)`,
-//! `t<i>` = `T(i)`, `g<i>` = `G_b(i)`, `h<i>` = `G_t(i)`; `"symbol"` is the
+//! `t<i>` = `T(i)`, `g<i>` = `G_b(i)`, `h<i>` = `G_t(i)`, `u<i>`, `v<i>`,
+//! `w<i>` = the tendon walks `W_0(i)`, `W_1(i)`, `W_2(i)` (`"walk_sections"`
+//! of them per sample; `PriorFactorVector3` / `BetweenFactorVector3` on them
+//! are the walk's zero start and random walk); `"symbol"` is the
 //! integer `gtsam.symbol(c, i)`. Every factor is
 //! `{"type": .., "keys": [..], "measurement": .., "noise": NOISE, "robust": ROBUST}`:
 //!
@@ -40,6 +43,7 @@
 //! | `PriorFactorPose3` | `[x]` | POSE | `Logmap(Z⁻¹X)` | `PriorFactorPose3` |
 //! | `BetweenFactorPose3` (+ `"role"`: `pcc_coupling`/`anchor`) | `[xi, xj]` | POSE | `Logmap(Z⁻¹ Xi⁻¹ Xj)` | `BetweenFactorPose3` |
 //! | `PoseRotationPrior` | `[x]` | `{"quaternion"}` | `Rot3::Logmap(R_Z⁻¹ R)` (3) | the `"gtsam"` field: a `PriorFactorPose3` (below) |
+//! | `WalkCouplingFactor` | `[b_i, t_i, u_i, v_i, w_i]` (a walk per section) | `{"tendons": [[l1,l2,l3]..], "sections": [SECTION..]}` (the model file's section fields) | `Logmap(FK(u + w)⁻¹ B⁻¹ T)` (6) | `CustomFactor` (PCC forward kinematics) |
 //! | `AhrsRotationFactor` | `[x, g]` | `{"quaternion"}` | `Rot3::Logmap(Exp(b) R R_Zᵀ)` (3, world axes; `g` the AHRS bias) | `CustomFactor` |
 //! | `GyroRotationFactor` | `[x_{i−1}, x_i, g_{i−1}]` | `{"omega": [..], "dt"}` | `Rot3::Logmap(Exp((ω−b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | `CustomFactor` |
 //! | `PriorFactorVector3` | `[g]` | `[x,y,z]` | `b − Z` | `PriorFactorVector` (3-d) |
@@ -110,7 +114,7 @@ use super::factors::{BetweenRole, Factor, FactorKind};
 use super::graph::{FactorGraph, MarginalPrior};
 use super::noise::Gaussian;
 use super::robust::Robust;
-use super::variables::{BiasKey, Key, Layout, PoseKey, SampleState, Values};
+use super::variables::{BiasKey, Key, Layout, PoseKey, SampleState, Values, WalkKey};
 use super::{SmootherError, Solution};
 use crate::pipe::{Centreline, Pipe, Segment};
 
@@ -166,6 +170,12 @@ struct QuatJson {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
+struct WalkCouplingJson {
+    tendons: Vec<[f64; 3]>,
+    sections: Vec<crate::model::SectionModel>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct GyroJson {
     omega: [f64; 3],
     dt: f64,
@@ -206,6 +216,12 @@ enum FactorJson {
         noise: NoiseJson,
         robust: Option<RobustJson>,
         gtsam: GtsamPriorJson,
+    },
+    WalkCouplingFactor {
+        keys: Vec<String>,
+        measurement: WalkCouplingJson,
+        noise: NoiseJson,
+        robust: Option<RobustJson>,
     },
     AhrsRotationFactor {
         keys: Vec<String>,
@@ -304,6 +320,8 @@ struct GraphJson {
     dt: f64,
     samples: usize,
     gyro_bias: bool,
+    #[serde(default)]
+    walk_sections: usize,
     pipe: Option<PipeJson>,
     variables: Vec<VariableJson>,
     factors: Vec<FactorJson>,
@@ -399,6 +417,7 @@ fn value_json(layout: Layout, s: &SampleState, k: &Key) -> ValueJson {
     match k {
         Key::Pose(p) => ValueJson::Pose(pose_json(s.pose(p.disk))),
         Key::Bias(b) => ValueJson::Vector(v3(s.bias(b.disk))),
+        Key::Walk(w) => ValueJson::Vector(v3(&s.walk[w.section])),
     }
 }
 
@@ -499,6 +518,29 @@ fn factor_json(f: &Factor, initial: &Values) -> FactorJson {
                 gtsam,
             }
         }
+        FactorKind::WalkCoupling {
+            sections, tendons, ..
+        } => FactorJson::WalkCouplingFactor {
+            keys,
+            measurement: WalkCouplingJson {
+                tendons: tendons.clone(),
+                sections: sections.as_ref().clone(),
+            },
+            noise,
+            robust,
+        },
+        FactorKind::PriorWalk { .. } => FactorJson::PriorFactorVector3 {
+            keys,
+            measurement: [0.0; 3],
+            noise,
+            robust,
+        },
+        FactorKind::WalkStep { .. } => FactorJson::BetweenFactorVector3 {
+            keys,
+            measurement: [0.0; 3],
+            noise,
+            robust,
+        },
         FactorKind::AhrsRotation { measured, .. } => {
             let q = measured.quaternion();
             FactorJson::AhrsRotationFactor {
@@ -609,6 +651,7 @@ pub fn to_json(
         dt: graph.dt(),
         samples: graph.len(),
         gyro_bias: layout.bias,
+        walk_sections: layout.walk,
         pipe: graph.pipe().map(pipe_json),
         variables,
         factors: graph
@@ -638,7 +681,7 @@ fn parse_key(s: &str, what: &str) -> Result<Key, SmootherError> {
 fn pose_key(s: &str, what: &str) -> Result<PoseKey, SmootherError> {
     match parse_key(s, what)? {
         Key::Pose(k) => Ok(k),
-        Key::Bias(_) => Err(SmootherError::Json(format!(
+        _ => Err(SmootherError::Json(format!(
             "{what}: {s} is not a pose key"
         ))),
     }
@@ -647,8 +690,17 @@ fn pose_key(s: &str, what: &str) -> Result<PoseKey, SmootherError> {
 fn bias_key(s: &str, what: &str) -> Result<BiasKey, SmootherError> {
     match parse_key(s, what)? {
         Key::Bias(k) => Ok(k),
-        Key::Pose(_) => Err(SmootherError::Json(format!(
+        _ => Err(SmootherError::Json(format!(
             "{what}: {s} is not a bias key"
+        ))),
+    }
+}
+
+fn walk_key(s: &str, what: &str) -> Result<WalkKey, SmootherError> {
+    match parse_key(s, what)? {
+        Key::Walk(k) => Ok(k),
+        _ => Err(SmootherError::Json(format!(
+            "{what}: {s} is not a walk key"
         ))),
     }
 }
@@ -768,14 +820,21 @@ fn factor_from(f: &FactorJson, i: usize) -> Result<Factor, SmootherError> {
             robust,
         } => {
             arity(keys, 1, w)?;
-            (
-                FactorKind::PriorBias {
+            let kind = match parse_key(&keys[0], w)? {
+                Key::Walk(key) if measurement.iter().all(|v| *v == 0.0) => {
+                    FactorKind::PriorWalk { key }
+                }
+                Key::Walk(_) => {
+                    return Err(SmootherError::Json(format!(
+                        "{w}: a walk prior has a zero measurement"
+                    )));
+                }
+                _ => FactorKind::PriorBias {
                     key: bias_key(&keys[0], w)?,
                     measured: Vector3::from(*measurement),
                 },
-                noise,
-                robust,
-            )
+            };
+            (kind, noise, robust)
         }
         FactorJson::BetweenFactorVector3 {
             keys,
@@ -789,10 +848,47 @@ fn factor_from(f: &FactorJson, i: usize) -> Result<Factor, SmootherError> {
                     "{w}: a bias random walk has a zero measurement"
                 )));
             }
-            (
-                FactorKind::BiasWalk {
+            let kind = match parse_key(&keys[0], w)? {
+                Key::Walk(from) => FactorKind::WalkStep {
+                    from,
+                    to: walk_key(&keys[1], w)?,
+                },
+                _ => FactorKind::BiasWalk {
                     from: bias_key(&keys[0], w)?,
                     to: bias_key(&keys[1], w)?,
+                },
+            };
+            (kind, noise, robust)
+        }
+        FactorJson::WalkCouplingFactor {
+            keys,
+            measurement,
+            noise,
+            robust,
+        } => {
+            let n = measurement.sections.len();
+            arity(keys, 2 + n, w)?;
+            if n == 0 || measurement.tendons.len() != n {
+                return Err(SmootherError::Json(format!(
+                    "{w}: a walk coupling needs one tendon triple per section"
+                )));
+            }
+            let from = pose_key(&keys[0], w)?;
+            for (k, ks) in keys[2..].iter().enumerate() {
+                let wk = walk_key(ks, w)?;
+                if wk.section != k || wk.sample != from.sample {
+                    return Err(SmootherError::Json(format!(
+                        "{w}: walk key {ks} must be section {k} at sample {}",
+                        from.sample
+                    )));
+                }
+            }
+            (
+                FactorKind::WalkCoupling {
+                    from,
+                    to: pose_key(&keys[1], w)?,
+                    sections: std::sync::Arc::new(measurement.sections.clone()),
+                    tendons: measurement.tendons.clone(),
                 },
                 noise,
                 robust,
@@ -865,6 +961,7 @@ fn values_from<'a>(
                 crate::gait::End::Bottom => samples[i].bias_bottom = Vector3::from(*x),
                 crate::gait::End::Top => samples[i].bias_top = Vector3::from(*x),
             },
+            (Key::Walk(w), ValueJson::Vector(x)) => samples[i].walk[w.section] = Vector3::from(*x),
             _ => {
                 return Err(SmootherError::Json(format!(
                     "{what}: key {ks} has a value of the wrong type"
@@ -890,8 +987,16 @@ pub fn from_json(text: &str) -> Result<Imported, SmootherError> {
             doc.format, doc.version
         )));
     }
+    if doc.walk_sections > super::variables::MAX_WALK_SECTIONS {
+        return Err(SmootherError::Json(format!(
+            "walk_sections = {}: at most {}",
+            doc.walk_sections,
+            super::variables::MAX_WALK_SECTIONS
+        )));
+    }
     let layout = Layout {
         bias: doc.gyro_bias,
+        walk: doc.walk_sections,
     };
     let n = doc.samples;
     let initial = values_from(

@@ -48,8 +48,9 @@ use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, UnitQuaternion, Vector3, Vec
 use super::noise::Gaussian;
 use super::robust::Robust;
 use super::se3;
-use super::variables::{BiasKey, Key, PoseKey, Values};
+use super::variables::{BiasKey, Key, MAX_WALK_SECTIONS, PoseKey, Values, WalkKey};
 use crate::lie::{exp_so3, jr_inv_so3, jr_so3, log_so3};
+use crate::model::SectionModel;
 use crate::pipe::Pipe;
 
 /// Why a pose–pose between factor exists.
@@ -91,6 +92,30 @@ pub enum FactorKind {
         to: PoseKey,
         /// `Z`, the pose of `to` in `from`'s frame.
         measured: Isometry3<f64>,
+    },
+    /// `Log(FK(u + w)⁻¹ B⁻¹ T)`: the PCC coupling with the tendon-walk
+    /// variables `W_k(i)` of every section added to the commanded lengths.
+    WalkCoupling {
+        /// `B(i)`.
+        from: PoseKey,
+        /// `T(i)`.
+        to: PoseKey,
+        /// The nominal sections (the model the coupling uses).
+        sections: std::sync::Arc<Vec<SectionModel>>,
+        /// Commanded lengths `u_i`, one triple per section (m).
+        tendons: Vec<[f64; 3]>,
+    },
+    /// `w` (a walk's prior, measured 0).
+    PriorWalk {
+        /// The walk.
+        key: WalkKey,
+    },
+    /// `w_to − w_from`.
+    WalkStep {
+        /// `W_k(i−1)`.
+        from: WalkKey,
+        /// `W_k(i)`.
+        to: WalkKey,
     },
     /// `Log(R_Zᵀ R)`.
     Rotation {
@@ -157,7 +182,11 @@ pub struct Factor {
 }
 
 /// Up to three `(key, 6 × 6 block)` pairs.
-pub type JacobianBlocks = [Option<(Key, Matrix6<f64>)>; 3];
+pub type JacobianBlocks = [Option<(Key, Matrix6<f64>)>; MAX_KEYS];
+
+/// Most keys of one factor: the walk coupling's two poses and a walk per
+/// section.
+pub const MAX_KEYS: usize = 2 + MAX_WALK_SECTIONS;
 
 /// One factor linearised at some values: whitened, robust-weighted
 /// residual `√w r̃` and Jacobian blocks `√w L⁻¹ J` (rows beyond `dim` zero;
@@ -180,15 +209,18 @@ pub struct Linearized {
 #[derive(Debug, Clone, Default)]
 pub struct Jacobians {
     /// The keys, in [`Factor::keys`] order.
-    pub keys: [Option<Key>; 3],
+    pub keys: [Option<Key>; MAX_KEYS],
     /// `∂r/∂ξ` per key.
-    pub blocks: [Matrix6<f64>; 3],
+    pub blocks: [Matrix6<f64>; MAX_KEYS],
 }
 
 /// Residual dimension of a factor kind.
 pub fn residual_dim(kind: &FactorKind) -> usize {
     match kind {
-        FactorKind::PriorPose { .. } | FactorKind::BetweenPose { .. } => 6,
+        FactorKind::PriorPose { .. }
+        | FactorKind::BetweenPose { .. }
+        | FactorKind::WalkCoupling { .. } => 6,
+        FactorKind::PriorWalk { .. } | FactorKind::WalkStep { .. } => 3,
         FactorKind::Rotation { .. }
         | FactorKind::AhrsRotation { .. }
         | FactorKind::Gyro { .. }
@@ -215,6 +247,51 @@ pub fn between_pose(
     let jj = se3::jr_inv(&r);
     let ji = -jj * se3::adjoint(&rel.inverse());
     (r, ji, jj)
+}
+
+/// `(r, ∂r/∂ξ_B, ∂r/∂ξ_T, ∂r/∂w per section)` of [`walk_coupling`].
+pub type WalkCouplingLin = (
+    Vector6<f64>,
+    Matrix6<f64>,
+    Matrix6<f64>,
+    Vec<nalgebra::SMatrix<f64, 6, 3>>,
+);
+
+/// Walk coupling: `r = Log(Z⁻¹ B⁻¹ T)` with `Z = FK(u + w)`; returns `(r,
+/// ∂r/∂ξ_B, ∂r/∂ξ_T, ∂r/∂w)` with `∂r/∂w = −J_l⁻¹(r) J_u` (6 × 3 per
+/// section, `J_u = [Rᵀ J_ω; Rᵀ J_v]` the body-frame tendon Jacobian of
+/// `Z`: `FK(u + w + δ) = Z Exp(J_u δ)`, and `Log(Exp(−a) Exp(r)) ≈ r −
+/// J_l⁻¹(r) a`); `None` when the lengths do not fit the sections.
+pub fn walk_coupling(
+    b: &Isometry3<f64>,
+    t: &Isometry3<f64>,
+    sections: &[SectionModel],
+    u: &[[f64; 3]],
+    w: &[Vector3<f64>],
+) -> Option<WalkCouplingLin> {
+    let lengths: Vec<[f64; 3]> = u
+        .iter()
+        .zip(w)
+        .map(|(l, d)| [l[0] + d.x, l[1] + d.y, l[2] + d.z])
+        .collect();
+    let (z, j) =
+        crate::kinematics::tip_jacobian(sections, &lengths, &Isometry3::identity()).ok()?;
+    let (r, jb, jt) = between_pose(b, t, &z);
+    let rt = z.rotation.inverse().to_rotation_matrix().into_inner();
+    let jl_inv = se3::jr_inv(&(-r));
+    let mut jw = Vec::with_capacity(sections.len());
+    for k in 0..sections.len() {
+        let mut ju = nalgebra::SMatrix::<f64, 6, 3>::zeros();
+        for c in 0..3 {
+            let col = 3 * k + c;
+            let v = Vector3::new(j[(0, col)], j[(1, col)], j[(2, col)]);
+            let om = Vector3::new(j[(3, col)], j[(4, col)], j[(5, col)]);
+            ju.fixed_view_mut::<3, 1>(0, c).copy_from(&(rt * om));
+            ju.fixed_view_mut::<3, 1>(3, c).copy_from(&(rt * v));
+        }
+        jw.push(-jl_inv * ju);
+    }
+    Some((r, jb, jt, jw))
 }
 
 /// IMU orientation: `r = Log(R_Zᵀ R)`; returns `(r, ∂r/∂φ)` (`∂r/∂ρ = 0`).
@@ -291,6 +368,20 @@ impl Factor {
             | FactorKind::Rotation { key, .. }
             | FactorKind::Wall { key, .. } => vec![Key::Pose(*key)],
             FactorKind::BetweenPose { from, to, .. } => vec![Key::Pose(*from), Key::Pose(*to)],
+            FactorKind::WalkCoupling {
+                from, to, sections, ..
+            } => {
+                let mut k = vec![Key::Pose(*from), Key::Pose(*to)];
+                for section in 0..sections.len() {
+                    k.push(Key::Walk(WalkKey {
+                        section,
+                        sample: from.sample,
+                    }));
+                }
+                k
+            }
+            FactorKind::PriorWalk { key } => vec![Key::Walk(*key)],
+            FactorKind::WalkStep { from, to } => vec![Key::Walk(*from), Key::Walk(*to)],
             FactorKind::AhrsRotation { key, bias, .. } => vec![Key::Pose(*key), Key::Bias(*bias)],
             FactorKind::Gyro { from, to, bias, .. } => {
                 vec![Key::Pose(*from), Key::Pose(*to), Key::Bias(*bias)]
@@ -318,6 +409,15 @@ impl Factor {
                 p(key);
                 q(bias)
             }
+            FactorKind::WalkCoupling { from, to, .. } => {
+                p(from);
+                p(to)
+            }
+            FactorKind::PriorWalk { key } => key.sample = key.sample.saturating_sub(k),
+            FactorKind::WalkStep { from, to } => {
+                from.sample = from.sample.saturating_sub(k);
+                to.sample = to.sample.saturating_sub(k);
+            }
             FactorKind::Gyro { from, to, bias, .. } => {
                 p(from);
                 p(to);
@@ -342,7 +442,7 @@ impl Factor {
         let mut jac = Jacobians::default();
         let r = self.raw_into(values, pipe, &mut jac)?;
         let pick = |i: usize| jac.keys[i].map(|k| (k, jac.blocks[i]));
-        Some((r, [pick(0), pick(1), pick(2)]))
+        Some((r, std::array::from_fn(pick)))
     }
 
     /// [`Factor::raw`] writing the Jacobians into `jac` (no allocation, no
@@ -375,6 +475,50 @@ impl Factor {
             FactorKind::Rotation { key, measured } => {
                 let (r, j) = rotation(pose(key)?, measured);
                 set(0, Key::Pose(*key), pad33(&j));
+                pad3(&r)
+            }
+            FactorKind::WalkCoupling {
+                from,
+                to,
+                sections,
+                tendons,
+            } => {
+                let w: Vec<Vector3<f64>> = (0..sections.len())
+                    .map(|section| {
+                        values
+                            .walk(&WalkKey {
+                                section,
+                                sample: from.sample,
+                            })
+                            .copied()
+                    })
+                    .collect::<Option<_>>()?;
+                let (r, jb, jt, jw) = walk_coupling(pose(from)?, pose(to)?, sections, tendons, &w)?;
+                set(0, Key::Pose(*from), jb);
+                set(1, Key::Pose(*to), jt);
+                for (section, j) in jw.iter().enumerate() {
+                    let mut m = Matrix6::zeros();
+                    m.fixed_view_mut::<6, 3>(0, 0).copy_from(j);
+                    set(
+                        2 + section,
+                        Key::Walk(WalkKey {
+                            section,
+                            sample: from.sample,
+                        }),
+                        m,
+                    );
+                }
+                r
+            }
+            FactorKind::PriorWalk { key } => {
+                let r = *values.walk(key)?;
+                set(0, Key::Walk(*key), pad33(&Matrix3::identity()));
+                pad3(&r)
+            }
+            FactorKind::WalkStep { from, to } => {
+                let r = values.walk(to)? - values.walk(from)?;
+                set(0, Key::Walk(*from), pad33(&-Matrix3::identity()));
+                set(1, Key::Walk(*to), pad33(&Matrix3::identity()));
                 pad3(&r)
             }
             FactorKind::AhrsRotation {
@@ -422,6 +566,8 @@ impl Factor {
             }
         };
         let n = match &self.kind {
+            FactorKind::WalkCoupling { sections, .. } => 2 + sections.len(),
+            FactorKind::WalkStep { .. } => 2,
             FactorKind::Gyro { .. } => 3,
             FactorKind::BetweenPose { .. }
             | FactorKind::BiasWalk { .. }
@@ -445,6 +591,26 @@ impl Factor {
             FactorKind::Rotation { key, measured } => {
                 pad3(&log_so3(&(measured.inverse() * pose(key)?.rotation)))
             }
+            FactorKind::WalkCoupling {
+                from,
+                to,
+                sections,
+                tendons,
+            } => {
+                let w: Vec<Vector3<f64>> = (0..sections.len())
+                    .map(|section| {
+                        values
+                            .walk(&WalkKey {
+                                section,
+                                sample: from.sample,
+                            })
+                            .copied()
+                    })
+                    .collect::<Option<_>>()?;
+                walk_coupling(pose(from)?, pose(to)?, sections, tendons, &w)?.0
+            }
+            FactorKind::PriorWalk { key } => pad3(values.walk(key)?),
+            FactorKind::WalkStep { from, to } => pad3(&(values.walk(to)? - values.walk(from)?)),
             FactorKind::AhrsRotation {
                 key,
                 bias,
@@ -487,7 +653,7 @@ impl Factor {
         Some(Linearized {
             dim: self.noise.dim(),
             r,
-            blocks: [pick(0), pick(1), pick(2)],
+            blocks: std::array::from_fn(pick),
             loss,
         })
     }
@@ -653,6 +819,45 @@ mod tests {
     }
 
     #[test]
+    fn walk_coupling_jacobians() {
+        let m = crate::RobotModel::load(std::path::Path::new("models/kresling-3.toml")).unwrap();
+        let u = [
+            [0.05, 0.06, 0.045],
+            [0.045, 0.046, 0.044],
+            [0.04, 0.05, 0.06],
+        ];
+        let w0 = [
+            Vector3::new(1e-4, -2e-4, 5e-5),
+            Vector3::new(0.0, 3e-4, -1e-4),
+            Vector3::new(-2e-4, 0.0, 1e-4),
+        ];
+        for (b, t, _) in poses() {
+            let (_, jb, jt, jw) = walk_coupling(&b, &t, &m.sections, &u, &w0).unwrap();
+            let f = |b: &Isometry3<f64>, t: &Isometry3<f64>, w: &[Vector3<f64>]| {
+                walk_coupling(b, t, &m.sections, &u, w).unwrap().0
+            };
+            let nb = num_pose(&b, |x| f(x, &t, &w0));
+            let nt = num_pose(&t, |x| f(&b, x, &w0));
+            assert!((nb - jb).amax() < 1e-7, "{}", (nb - jb).amax());
+            assert!((nt - jt).amax() < 1e-7, "{}", (nt - jt).amax());
+            for (k, j) in jw.iter().enumerate() {
+                for c in 0..3 {
+                    let mut wp = w0;
+                    let mut wm = w0;
+                    wp[k][c] += H;
+                    wm[k][c] -= H;
+                    let d = (f(&b, &t, &wp) - f(&b, &t, &wm)) / (2.0 * H);
+                    let err = (d - j.column(c)).amax();
+                    assert!(
+                        err < 1e-6 * (1.0 + d.amax()),
+                        "section {k} tendon {c}: {err}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn ahrs_rotation_jacobians() {
         for (x, _, z) in poses() {
             for bias in [Vector3::new(0.01, 0.02, -0.03), Vector3::zeros()] {
@@ -745,7 +950,10 @@ mod tests {
         let mut st = super::super::variables::SampleState::new(xi, xj);
         st.bias_bottom = Vector3::new(0.01, -0.02, 0.03);
         let v = Values {
-            layout: super::super::variables::Layout { bias: true },
+            layout: super::super::variables::Layout {
+                bias: true,
+                walk: 0,
+            },
             samples: vec![st, super::super::variables::SampleState::new(xj, xi)],
         };
         let pipe = pipes().remove(1);
@@ -817,7 +1025,10 @@ mod tests {
     fn every_factor_kind_jacobian_through_the_factor_interface() {
         use super::super::variables::{Layout, SampleState};
         let (xi, xj, z) = poses().remove(0);
-        let layout = Layout { bias: true };
+        let layout = Layout {
+            bias: true,
+            walk: 0,
+        };
         let mut s0 = SampleState::new(xi, xj);
         s0.bias_bottom = Vector3::new(0.01, -0.02, 0.03);
         s0.bias_top = Vector3::new(-0.03, 0.01, 0.02);
@@ -910,7 +1121,10 @@ mod tests {
     fn linearize_whitens_weights_and_keeps_keys() {
         let (xi, xj, z) = poses().remove(0);
         let mut v = Values {
-            layout: super::super::variables::Layout { bias: false },
+            layout: super::super::variables::Layout {
+                bias: false,
+                walk: 0,
+            },
             samples: vec![super::super::variables::SampleState::new(xi, xj)],
         };
         v.samples[0].top = xj;

@@ -46,7 +46,7 @@ use super::marginals::Marginals;
 use super::noise::Gaussian;
 use super::robust::Robust;
 use super::solver::{LmOptions, LmReport, levenberg_marquardt};
-use super::variables::{Key, Layout, PoseKey, SampleState, Values, b, g, t};
+use super::variables::{Key, Layout, PoseKey, SampleState, Values, WalkKey, b, g, t};
 use super::{GraphSample, SmootherConfig, SmootherError, Solution};
 use crate::gait::End;
 use crate::kinematics;
@@ -181,7 +181,15 @@ impl FactorGraph {
                     omega.iter().all(|v| v.is_finite()) && dt.is_finite() && *dt > 0.0
                 }
                 FactorKind::PriorBias { measured, .. } => measured.iter().all(|v| v.is_finite()),
-                FactorKind::BiasWalk { .. } => true,
+                FactorKind::BiasWalk { .. }
+                | FactorKind::PriorWalk { .. }
+                | FactorKind::WalkStep { .. } => true,
+                FactorKind::WalkCoupling {
+                    tendons, sections, ..
+                } => {
+                    tendons.len() == sections.len()
+                        && tendons.iter().flatten().all(|v| v.is_finite())
+                }
                 FactorKind::Wall { distance, .. } => {
                     if pipe.is_none() {
                         return Err(bad(
@@ -657,16 +665,42 @@ pub(crate) fn append_sample(
     check_sample(ctx.model, i, s)?;
     let mut skipped = 0;
     let (fk, noise) = coupling(ctx.model, &s.tendons, cfg)?;
-    out.push(Factor {
-        kind: FactorKind::BetweenPose {
+    let kind = if ctx.layout.walk > 0 {
+        FactorKind::WalkCoupling {
+            from: b(i),
+            to: t(i),
+            sections: std::sync::Arc::new(ctx.model.sections.clone()),
+            tendons: s.tendons.clone(),
+        }
+    } else {
+        FactorKind::BetweenPose {
             role: BetweenRole::Coupling,
             from: b(i),
             to: t(i),
             measured: fk,
-        },
+        }
+    };
+    out.push(Factor {
+        kind,
         noise,
         robust: cfg.coupling_robust,
     });
+    if let (Some(walk), true) = (cfg.walk, i > 0) {
+        let step = Gaussian::isotropic(3, walk * ctx.dt.sqrt())?;
+        for section in 0..ctx.layout.walk {
+            out.push(Factor {
+                kind: FactorKind::WalkStep {
+                    from: WalkKey {
+                        section,
+                        sample: i - 1,
+                    },
+                    to: WalkKey { section, sample: i },
+                },
+                noise: step.clone(),
+                robust: Robust::None,
+            });
+        }
+    }
     if i > 0 {
         let a = s.anchored;
         out.push(Factor {
@@ -775,6 +809,16 @@ pub(crate) fn prior_factors(
         noise: Gaussian::from_sigmas(&cfg.prior_sigmas)?,
         robust: Robust::None,
     });
+    for section in 0..layout.walk {
+        // the walk starts at zero: the commanded lengths are exact at first
+        out.push(Factor {
+            kind: FactorKind::PriorWalk {
+                key: WalkKey { section, sample: 0 },
+            },
+            noise: Gaussian::isotropic(3, 1e-9)?,
+            robust: Robust::None,
+        });
+    }
     if layout.bias {
         for disk in [End::Bottom, End::Top] {
             out.push(Factor {
@@ -808,6 +852,13 @@ pub fn build_graph(
     cfg.validate()?;
     if samples.is_empty() {
         return Err(SmootherError::Empty);
+    }
+    if cfg.walk.is_some() && cfg.walk_sections != model.sections.len() {
+        return Err(bad(
+            "walk_sections",
+            cfg.walk_sections,
+            "must equal the model's number of sections",
+        ));
     }
     if !(dt.is_finite() && dt > 0.0) {
         return Err(bad("dt", dt, "must be finite and > 0"));
@@ -852,14 +903,15 @@ mod tests {
     /// smoother relies on) against central differences of its cost.
     #[test]
     fn marginal_prior_gradient_against_central_differences() {
-        for bias in [false, true] {
-            let layout = Layout { bias };
+        for (bias, walk) in [(false, 0), (true, 0), (true, 3)] {
+            let layout = Layout { bias, walk };
             let d = layout.dim();
             let lin = SampleState {
                 bottom: Isometry3::new(Vector3::new(0.1, 0.0, 0.2), Vector3::new(0.2, -0.1, 0.3)),
                 top: Isometry3::new(Vector3::new(0.0, 0.1, 0.35), Vector3::new(-0.3, 0.2, 0.1)),
                 bias_bottom: Vector3::new(0.01, 0.0, 0.0),
                 bias_top: Vector3::new(0.0, -0.01, 0.0),
+                walk: [Vector3::new(1e-4, 0.0, 0.0); 3],
             };
             let a = DMatrix::from_fn(d, d, |r, c| ((r * 7 + c * 3) % 11) as f64 / 11.0 - 0.4);
             let h = &a * a.transpose() + DMatrix::identity(d, d);

@@ -290,7 +290,13 @@ mod tests {
             }
         }
         assert!((s.to_dense() - &h).amax() < 1e-14);
-        let m = Marginals::from_factor(Layout { bias: false }, &s.factor(0.0).unwrap());
+        let m = Marginals::from_factor(
+            Layout {
+                bias: false,
+                walk: 0,
+            },
+            &s.factor(0.0).unwrap(),
+        );
         let inv = h.try_inverse().unwrap();
         for i in 0..n {
             let want = inv.view((i * d, i * d), (d, d));

@@ -217,6 +217,13 @@ pub struct SmootherConfig {
     /// axes. Exclusive with `use_gyro` (the bias slots hold one or the
     /// other).
     pub ahrs_bias: Option<AhrsBias>,
+    /// Tendon-walk variables `W_k(i)` for every section (`walk_sections`
+    /// of them, the model's section count): the walk's σ per √s (m/√s). The
+    /// coupling becomes `T ≈ B·FK(u + w)`, `W_k(0) = 0` (σ 1e-9 m) and
+    /// `W_k(i) − W_k(i−1) ~ N(0, walk² dt)`.
+    pub walk: Option<f64>,
+    /// Sections with walk variables (0 without; set with `walk`).
+    pub walk_sections: usize,
     /// Gyro white-noise density (rad/s/√Hz): the rotation increment over
     /// `dt` has σ = density · √dt.
     pub gyro_noise_density: f64,
@@ -251,6 +258,8 @@ impl Default for SmootherConfig {
             imu_robust: Robust::Huber(2.8),
             use_gyro: false,
             ahrs_bias: None,
+            walk: None,
+            walk_sections: 0,
             gyro_noise_density: 3e-4,
             gyro_robust: Robust::None,
             bias_prior_sigma: 0.02,
@@ -272,6 +281,7 @@ impl SmootherConfig {
     pub fn layout(&self) -> Layout {
         Layout {
             bias: self.use_gyro || self.ahrs_bias.is_some(),
+            walk: self.walk_sections,
         }
     }
 
@@ -333,6 +343,28 @@ impl SmootherConfig {
                     "every sigma must be finite and > 0",
                 );
             }
+        }
+        match self.walk {
+            Some(w) if !(w.is_finite() && w > 0.0) => {
+                return fail("walk", w.to_string(), "must be finite and > 0");
+            }
+            Some(_)
+                if self.walk_sections == 0 || self.walk_sections > variables::MAX_WALK_SECTIONS =>
+            {
+                return fail(
+                    "walk_sections",
+                    self.walk_sections.to_string(),
+                    "walk variables need 1 to 3 sections",
+                );
+            }
+            None if self.walk_sections != 0 => {
+                return fail(
+                    "walk_sections",
+                    self.walk_sections.to_string(),
+                    "must be 0 without walk",
+                );
+            }
+            _ => {}
         }
         for (name, k) in [
             ("coupling_robust", self.coupling_robust),

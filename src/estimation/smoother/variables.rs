@@ -8,13 +8,14 @@
 //! | `T(i)` | `t<i>` | `Pose3` | world pose of the top disk |
 //! | `G_b(i)` | `g<i>` | `Vector3` | gyro bias of the bottom IMU (rad/s), only with gyro factors |
 //! | `G_t(i)` | `h<i>` | `Vector3` | gyro bias of the top IMU (rad/s), only with gyro factors |
+//! | `W_k(i)` | `u<i>`, `v<i>`, `w<i>` (sections 0, 1, 2) | `Vector3` | tendon-length walk of section `k` (m), only with walk variables |
 //!
 //! The GTSAM symbol is `Symbol(c, i)`, whose integer key is
 //! `(c as u64) << 56 | i` (what `gtsam.symbol('b', i)` returns).
 //!
 //! The variables are ordered **by sample**: sample `i`'s block is
-//! `[B(i) (6), T(i) (6), G_b(i) (3), G_t(i) (3)]`, 12 or 18 dimensions
-//! ([`Layout`]). Every factor touches one sample or two consecutive ones,
+//! `[B(i) (6), T(i) (6), G_b(i) (3), G_t(i) (3), W_0(i) (3), …]`, 12 + 6
+//! (biases) + 3 per walking section dimensions ([`Layout`]). Every factor touches one sample or two consecutive ones,
 //! so the normal equations are block-tridiagonal in this order.
 //!
 //! Pose perturbations are `ξ = [φ; ρ]` (rotation first) in the product
@@ -46,13 +47,28 @@ pub struct BiasKey {
     pub sample: usize,
 }
 
+/// Most sections with walk variables.
+pub const MAX_WALK_SECTIONS: usize = 3;
+
+/// Key of a tendon-walk variable `W_k(i)`: the offsets of section `k`'s
+/// three tendon lengths (true − commanded, m) at sample `i`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WalkKey {
+    /// Section (0 = bottom).
+    pub section: usize,
+    /// Sample index.
+    pub sample: usize,
+}
+
 /// Any variable's key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Key {
     /// A pose.
     Pose(PoseKey),
-    /// A gyro bias.
+    /// A gyro (or AHRS) bias.
     Bias(BiasKey),
+    /// A section's tendon walk.
+    Walk(WalkKey),
 }
 
 /// `B(i)`.
@@ -89,6 +105,7 @@ impl Key {
         match self {
             Key::Pose(k) => k.sample,
             Key::Bias(k) => k.sample,
+            Key::Walk(k) => k.sample,
         }
     }
 
@@ -103,6 +120,7 @@ impl Key {
                 disk: End::Bottom, ..
             }) => 'g',
             Key::Bias(BiasKey { disk: End::Top, .. }) => 'h',
+            Key::Walk(k) => WALK_CHARS[k.section.min(MAX_WALK_SECTIONS - 1)],
         }
     }
 
@@ -125,6 +143,10 @@ impl Key {
             't' => Key::Pose(t(i)),
             'g' => Key::Bias(g(End::Bottom, i)),
             'h' => Key::Bias(g(End::Top, i)),
+            c if WALK_CHARS.contains(&c) => Key::Walk(WalkKey {
+                section: WALK_CHARS.iter().position(|x| *x == c).unwrap_or(0),
+                sample: i,
+            }),
             _ => return None,
         })
     }
@@ -133,7 +155,7 @@ impl Key {
     pub fn dim(&self) -> usize {
         match self {
             Key::Pose(_) => 6,
-            Key::Bias(_) => 3,
+            Key::Bias(_) | Key::Walk(_) => 3,
         }
     }
 }
@@ -156,17 +178,28 @@ impl From<BiasKey> for Key {
     }
 }
 
+const WALK_CHARS: [char; MAX_WALK_SECTIONS] = ['u', 'v', 'w'];
+
 /// Which variables every sample holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
     /// Gyro-bias variables `G_b(i)`, `G_t(i)` at every sample.
     pub bias: bool,
+    /// Sections with tendon-walk variables `W_k(i)` (0: none).
+    pub walk: usize,
 }
 
 impl Layout {
-    /// Dimension of one sample's block: 12, or 18 with biases.
+    /// Poses only.
+    pub const POSES: Layout = Layout {
+        bias: false,
+        walk: 0,
+    };
+
+    /// Dimension of one sample's block: 12, + 6 with biases, + 3 per
+    /// walking section.
     pub fn dim(&self) -> usize {
-        if self.bias { 18 } else { 12 }
+        12 + if self.bias { 6 } else { 0 } + 3 * self.walk
     }
 
     /// Offset of a variable inside its sample's block, or `None` when the
@@ -179,6 +212,10 @@ impl Layout {
             Key::Pose(PoseKey { disk: End::Top, .. }) => Some(6),
             Key::Bias(k) if self.bias => Some(if k.disk == End::Bottom { 12 } else { 15 }),
             Key::Bias(_) => None,
+            Key::Walk(k) if k.section < self.walk => {
+                Some(12 + if self.bias { 6 } else { 0 } + 3 * k.section)
+            }
+            Key::Walk(_) => None,
         }
     }
 
@@ -188,6 +225,9 @@ impl Layout {
         if self.bias {
             out.push(Key::Bias(g(End::Bottom, i)));
             out.push(Key::Bias(g(End::Top, i)));
+        }
+        for section in 0..self.walk {
+            out.push(Key::Walk(WalkKey { section, sample: i }));
         }
         out
     }
@@ -205,6 +245,8 @@ pub struct SampleState {
     pub bias_bottom: Vector3<f64>,
     /// `G_t(i)` (rad/s).
     pub bias_top: Vector3<f64>,
+    /// `W_k(i)` (m), sections beyond the layout's zero and ignored.
+    pub walk: [Vector3<f64>; MAX_WALK_SECTIONS],
 }
 
 impl SampleState {
@@ -215,6 +257,7 @@ impl SampleState {
             top,
             bias_bottom: Vector3::zeros(),
             bias_top: Vector3::zeros(),
+            walk: [Vector3::zeros(); MAX_WALK_SECTIONS],
         }
     }
 
@@ -246,6 +289,10 @@ impl SampleState {
             out.bias_bottom += Vector3::from_column_slice(&delta[12..15]);
             out.bias_top += Vector3::from_column_slice(&delta[15..18]);
         }
+        let o = if layout.bias { 18 } else { 12 };
+        for k in 0..layout.walk {
+            out.walk[k] += Vector3::from_column_slice(&delta[o + 3 * k..o + 3 * k + 3]);
+        }
         out
     }
 
@@ -257,6 +304,9 @@ impl SampleState {
         if layout.bias {
             out.extend_from_slice((self.bias_bottom - base.bias_bottom).as_slice());
             out.extend_from_slice((self.bias_top - base.bias_top).as_slice());
+        }
+        for k in 0..layout.walk {
+            out.extend_from_slice((self.walk[k] - base.walk[k]).as_slice());
         }
         out
     }
@@ -297,6 +347,14 @@ impl Values {
         self.samples.get(k.sample).map(|s| s.bias(k.disk))
     }
 
+    /// The walk of `k` (`None` for a sample out of range or a section
+    /// beyond the most).
+    pub fn walk(&self, k: &WalkKey) -> Option<&Vector3<f64>> {
+        self.samples
+            .get(k.sample)
+            .and_then(|s| s.walk.get(k.section))
+    }
+
     /// `x ⊕ δ` for a full tangent vector (`N · d` entries, sample-major).
     /// Returns `None` when `delta` has the wrong length.
     pub fn retract(&self, delta: &[f64]) -> Option<Values> {
@@ -327,6 +385,10 @@ mod tests {
             Key::Pose(t(12)),
             Key::Bias(g(End::Bottom, 7)),
             Key::Bias(g(End::Top, 99_999)),
+            Key::Walk(WalkKey {
+                section: 2,
+                sample: 4,
+            }),
         ] {
             assert_eq!(Key::parse(&k.to_string()), Some(k));
         }
@@ -340,7 +402,10 @@ mod tests {
 
     #[test]
     fn layout_offsets_tile_the_block() {
-        let l = Layout { bias: true };
+        let l = Layout {
+            bias: true,
+            walk: 3,
+        };
         let mut covered = vec![0; l.dim()];
         for k in l.keys(3) {
             let o = l.offset(&k).unwrap();
@@ -350,21 +415,34 @@ mod tests {
         }
         assert!(covered.iter().all(|&c| c == 1));
         assert_eq!(
-            Layout { bias: false }.offset(&Key::Bias(g(End::Top, 0))),
+            Layout {
+                bias: false,
+                walk: 0
+            }
+            .offset(&Key::Bias(g(End::Top, 0))),
             None
         );
     }
 
     #[test]
     fn retract_then_local_is_identity() {
-        let l = Layout { bias: true };
+        let l = Layout {
+            bias: true,
+            walk: 2,
+        };
         let s = SampleState {
             bottom: Isometry3::new(Vector3::new(0.1, 0.2, 0.3), Vector3::new(0.3, -0.2, 0.1)),
             top: Isometry3::new(Vector3::new(-0.1, 0.0, 0.5), Vector3::new(-0.4, 0.2, 0.9)),
             bias_bottom: Vector3::new(0.01, 0.0, -0.02),
             bias_top: Vector3::new(0.0, 0.03, 0.0),
+            walk: [
+                Vector3::new(1e-4, 0.0, -2e-4),
+                Vector3::new(0.0, 3e-4, 0.0),
+                Vector3::zeros(),
+            ],
         };
-        let delta: Vec<f64> = (0..18).map(|i| 0.01 * (i as f64 - 8.0)).collect();
+        assert_eq!(l.dim(), 24);
+        let delta: Vec<f64> = (0..24).map(|i| 0.01 * (i as f64 - 8.0)).collect();
         let back = s.retract(l, &delta).local(l, &s);
         for (a, b) in back.iter().zip(&delta) {
             assert!((a - b).abs() < 1e-12);
