@@ -331,6 +331,8 @@ fn ctrl_c_leaves_complete_files_for_the_finished_runs() {
             "scenes/estimate-climb.toml",
             "--contact",
             "analytic",
+            "--estimators",
+            "ekf",
             "--seeds",
             "2000",
             "--jobs",
