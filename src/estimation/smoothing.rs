@@ -212,8 +212,11 @@ impl Problem<'_> {
     /// The consider sources of the scene (none unless
     /// [`SmootherSpec::consider`]).
     pub fn sources(&self) -> Option<super::consider::Sources> {
+        self.sources_for(&self.config())
+    }
+
+    fn sources_for(&self, cfg: &SmootherConfig) -> Option<super::consider::Sources> {
         let s = &self.spec.smoother;
-        let cfg = self.config();
         s.consider.then(|| super::consider::Sources {
             calibration: s.calibration.or(self.spec.eskf.calibration),
             // walk variables carry the walk themselves
@@ -241,15 +244,21 @@ impl Problem<'_> {
 
     /// The batch graph (what `--export-graph` writes).
     pub fn graph(&self) -> Result<FactorGraph, SmootherError> {
-        let cfg = self.config();
-        build_graph(
+        Ok(self.build(&self.config())?.0)
+    }
+
+    /// The batch graph of `cfg` and the number of missing readings.
+    fn build(&self, cfg: &SmootherConfig) -> Result<(FactorGraph, usize), SmootherError> {
+        let (samples, skipped) = self.samples(cfg);
+        let graph = build_graph(
             self.model,
-            &self.samples(&cfg).0,
+            &samples,
             self.inputs.dt,
             &self.inputs.initial,
-            &cfg,
+            cfg,
             self.pipe,
-        )
+        )?;
+        Ok((graph, skipped))
     }
 }
 
@@ -257,11 +266,11 @@ impl Problem<'_> {
 /// covariances.
 pub fn batch(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let cfg = p.config();
-    let graph = p.graph()?;
+    let (graph, skipped) = p.build(&cfg)?;
     let sol = graph.optimize(&cfg.lm)?;
     let cov = sol.marginals()?;
     let n = sol.bottom.len();
-    let (cb, ct) = match p.sources() {
+    let (cb, ct) = match p.sources_for(&cfg) {
         Some(src) => super::consider::covariances(
             &graph,
             &sol.values,
@@ -270,7 +279,7 @@ pub fn batch(p: &Problem<'_>) -> Result<Track, SmootherError> {
         None => (vec![Matrix6::zeros(); n], vec![Matrix6::zeros(); n]),
     };
     let mut track = Track::new("smoother", n);
-    track.skipped = p.samples(&cfg).1;
+    track.skipped = skipped;
     for i in 0..n {
         track.bottom.push(Estimate {
             pose: sol.bottom[i],
@@ -291,7 +300,7 @@ pub fn fixed_lag(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let (samples, skipped) = p.samples(&cfg);
     let pipe = p.pipe.filter(|_| p.spec.smoother.wall);
     let mut lag = FixedLag::new(p.model, p.inputs.dt, &p.inputs.initial, &cfg, pipe)?;
-    if let Some(src) = p.sources() {
+    if let Some(src) = p.sources_for(&cfg) {
         lag = lag.with_consider(std::sync::Arc::new(super::consider::Consider::new(
             p.model, p.inputs, &src,
         )));

@@ -349,6 +349,13 @@ pub fn wall(x: &Isometry3<f64>, pipe: &Pipe, distance: f64) -> (f64, Vector3<f64
     )
 }
 
+/// The walks `W_0(i) … W_{n−1}(i)` of sample `i` (`None` when one is missing).
+fn walks_at(values: &Values, i: usize, n: usize) -> Option<Vec<Vector3<f64>>> {
+    (0..n)
+        .map(|section| values.walk(&WalkKey { section, sample: i }).copied())
+        .collect()
+}
+
 fn pad3(v: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0)
 }
@@ -483,16 +490,7 @@ impl Factor {
                 sections,
                 tendons,
             } => {
-                let w: Vec<Vector3<f64>> = (0..sections.len())
-                    .map(|section| {
-                        values
-                            .walk(&WalkKey {
-                                section,
-                                sample: from.sample,
-                            })
-                            .copied()
-                    })
-                    .collect::<Option<_>>()?;
+                let w = walks_at(values, from.sample, sections.len())?;
                 let (r, jb, jt, jw) = walk_coupling(pose(from)?, pose(to)?, sections, tendons, &w)?;
                 set(0, Key::Pose(*from), jb);
                 set(1, Key::Pose(*to), jt);
@@ -597,16 +595,7 @@ impl Factor {
                 sections,
                 tendons,
             } => {
-                let w: Vec<Vector3<f64>> = (0..sections.len())
-                    .map(|section| {
-                        values
-                            .walk(&WalkKey {
-                                section,
-                                sample: from.sample,
-                            })
-                            .copied()
-                    })
-                    .collect::<Option<_>>()?;
+                let w = walks_at(values, from.sample, sections.len())?;
                 walk_coupling(pose(from)?, pose(to)?, sections, tendons, &w)?.0
             }
             FactorKind::PriorWalk { key } => pad3(values.walk(key)?),
