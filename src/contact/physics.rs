@@ -1028,6 +1028,29 @@ fn prism_nearest(
     Some((best.1.2 <= margin).then_some((scan.ids[best.0], best.1)))
 }
 
+/// Appends the exact manifold of face `id` (clipped against `feature`, or the closest-point
+/// contact only) at `manifolds[*used]`, counting it when it has points.
+#[allow(clippy::too_many_arguments)]
+fn push_face_manifold(
+    manifolds: &mut Vec<ContactManifold<ContactManifoldData, ContactData>>,
+    used: &mut usize,
+    id: u32,
+    feature: Option<&PolygonalFeature>,
+    closest: Closest,
+    (pos_mc, pos_cm): (&Pose, &Pose),
+    cap: &ParryCapsule,
+    flipped: bool,
+    prediction: Real,
+) {
+    let m = fresh_manifold(manifolds, *used, id, flipped);
+    exact_face_capsule_manifold(
+        pos_mc, pos_cm, feature, closest, cap, flipped, prediction, m,
+    );
+    if !m.points.is_empty() {
+        *used += 1;
+    }
+}
+
 /// Wall–capsule manifolds, recomputed from scratch on every call (replaces parry's
 /// `contact_manifolds_trimesh_shape`, whose cached, enlarged interference list hands rapier one
 /// manifold per nearby triangle, most of them empty, and whose per-triangle manifolds are reused
@@ -1129,13 +1152,10 @@ fn wall_capsule_manifolds(
         && let Some(hit) = prism_nearest(prism, scan, faces, verts, a, b, margin)
     {
         if let Some((id, closest)) = hit {
-            let m = fresh_manifold(manifolds, used, id, flipped);
-            exact_face_capsule_manifold(
-                pos_mc, &pos_cm, None, closest, cap, flipped, prediction, m,
+            let poses = (pos_mc, &pos_cm);
+            push_face_manifold(
+                manifolds, &mut used, id, None, closest, poses, cap, flipped, prediction,
             );
-            if !m.points.is_empty() {
-                used += 1;
-            }
         }
         manifolds.truncate(used);
         return;
@@ -1189,20 +1209,18 @@ fn wall_capsule_manifolds(
             match segment_polygon_closest(a, b, &quad, face.normal, face.offset) {
                 Some(cl) => {
                     let feature = quad_feature(quad);
-                    let m = fresh_manifold(manifolds, used, id, flipped);
-                    exact_face_capsule_manifold(
-                        pos_mc,
-                        &pos_cm,
+                    let poses = (pos_mc, &pos_cm);
+                    push_face_manifold(
+                        manifolds,
+                        &mut used,
+                        id,
                         Some(&feature),
                         cl,
+                        poses,
                         cap,
                         flipped,
                         prediction,
-                        m,
                     );
-                    if !m.points.is_empty() {
-                        used += 1;
-                    }
                 }
                 // The core segment touches the facet's plane: its triangles one by one.
                 None => {
@@ -1243,13 +1261,10 @@ fn wall_capsule_manifolds(
             }
         }
         for (id, closest) in nearest_hits.into_iter().flatten() {
-            let m = fresh_manifold(manifolds, used, id, flipped);
-            exact_face_capsule_manifold(
-                pos_mc, &pos_cm, None, closest, cap, flipped, prediction, m,
+            let poses = (pos_mc, &pos_cm);
+            push_face_manifold(
+                manifolds, &mut used, id, None, closest, poses, cap, flipped, prediction,
             );
-            if !m.points.is_empty() {
-                used += 1;
-            }
         }
     });
     manifolds.truncate(used);
