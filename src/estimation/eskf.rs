@@ -39,10 +39,12 @@
 //! block of `P` as it was); the calibration is observable only weakly
 //! (through products with the walk) and an EKF estimate of it is biased.
 
+use std::ops::Range;
+
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use super::config::EskfConfig;
-use super::model::{Calib, Frames, TangentJac, calibrated, jacobians_into};
+use super::model::{Calib, Frames, TangentJac, calibrated, gram, jacobians_into};
 use super::track::{Estimate, Inputs, Track};
 use crate::gait::End;
 use crate::kinematics::Tendons;
@@ -100,27 +102,74 @@ pub struct Assumptions {
     pub dt: f64,
 }
 
-/// A column block of a measurement Jacobian: first column, block.
-pub type Block = (usize, DMatrix<f64>);
+/// A 3 × 3 column block of a measurement Jacobian: first column, block.
+pub type Block = (usize, Matrix3<f64>);
 
-/// A linearized measurement: innovation `ν = z − h(x̂)`, `H` (column
+/// A linearized measurement of a rotation (every measurement of this
+/// filter is 3-dimensional): innovation `ν = z − h(x̂)`, `H` (3 × 3 column
 /// blocks, `ν ≈ H δx + noise`) and the noise covariance `R`.
 #[derive(Debug, Clone)]
 pub struct Measurement {
     /// Innovation.
-    pub nu: DVector<f64>,
+    pub nu: Vector3<f64>,
     /// Jacobian blocks.
     pub h: Vec<Block>,
     /// Noise covariance.
-    pub r: DMatrix<f64>,
+    pub r: Matrix3<f64>,
 }
 
-fn to_dyn(m: &TangentJac) -> DMatrix<f64> {
-    DMatrix::from_iterator(6, m.ncols(), m.iter().copied())
+impl Measurement {
+    fn empty() -> Self {
+        Self {
+            nu: Vector3::zeros(),
+            h: Vec::new(),
+            r: Matrix3::zeros(),
+        }
+    }
 }
 
-fn to_dyn6(m: &Matrix6<f64>) -> DMatrix<f64> {
-    DMatrix::from_iterator(6, 6, m.iter().copied())
+/// Buffers of a step, allocated once: a predict or an update allocates
+/// nothing.
+#[derive(Debug, Clone)]
+struct Scratch {
+    /// `U = P Hᵀ`, then `W = U L⁻ᵀ` (n × 3, column-major).
+    w: Vec<f64>,
+    /// The correction `δx` (n).
+    dx: Vec<f64>,
+    /// The rows of `Φ` for `δX` (6 × n).
+    phi: DMatrix<f64>,
+    /// `(Φ_o P)ᵀ` (n × k, column-major) in [`transform_rows`].
+    rt: Vec<f64>,
+    /// The nonzero columns of `Φ_o`.
+    cols: Vec<usize>,
+    /// The runs of rows where `W` is nonzero, and whether they are
+    /// consider rows.
+    live: Vec<(Range<usize>, bool)>,
+    /// The tendon Jacobian of `X`'s model part (after the gyro's fix).
+    jq: TangentJac,
+    /// The calibration Jacobian of `X`'s model part (after the gyro's fix).
+    jpq: TangentJac,
+    /// A measurement being built.
+    meas: Measurement,
+}
+
+impl Scratch {
+    fn new(n: usize, sections: usize) -> Self {
+        Self {
+            w: Vec::with_capacity(3 * n),
+            dx: Vec::with_capacity(n),
+            phi: DMatrix::zeros(6, n),
+            rt: Vec::with_capacity(12 * n),
+            cols: Vec::with_capacity(n),
+            live: Vec::with_capacity(n),
+            jq: TangentJac::zeros(3 * sections),
+            jpq: TangentJac::zeros(3 * sections),
+            meas: Measurement {
+                h: Vec::with_capacity(2 + 2 * sections),
+                ..Measurement::empty()
+            },
+        }
+    }
 }
 
 /// The error-state EKF.
@@ -155,6 +204,7 @@ pub struct Eskf<'a> {
     jp: TangentJac,
     tmp: Vec<Tendons>,
     frames: Frames,
+    scratch: Scratch,
 }
 
 const FLOOR: f64 = 1e-14;
@@ -206,6 +256,7 @@ impl<'a> Eskf<'a> {
             jp: TangentJac::zeros(3 * ns),
             tmp: Vec::with_capacity(ns),
             frames: Vec::with_capacity(ns),
+            scratch: Scratch::new(layout.n, ns),
         };
         let n2 = asm.noise * asm.noise;
         let with_p = layout.calib.is_some();
@@ -306,14 +357,26 @@ impl<'a> Eskf<'a> {
         u: &[Tendons],
         gyro: Option<Vector3<f64>>,
     ) -> (DMatrix<f64>, DMatrix<f64>) {
+        self.transition_into(u, gyro);
+        let jq = &self.scratch.jq;
+        (
+            self.scratch.phi.clone(),
+            DMatrix::from_iterator(6, jq.ncols(), jq.iter().copied()),
+        )
+    }
+
+    /// [`Self::transition`] into `scratch.phi` and `scratch.jq`.
+    fn transition_into(&mut self, u: &[Tendons], gyro: Option<Vector3<f64>>) {
         let dt = self.asm.dt;
-        let n = self.layout.n;
         let with_p = self.layout.calib.is_some();
         let g = self.model(u, with_p);
-        let mut jt = to_dyn(&self.jt);
-        let mut jp = with_p.then(|| to_dyn(&self.jp));
         let fd = self.free_disk();
-        let mut phi = DMatrix::zeros(6, n);
+        let Scratch { phi, jq, jpq, .. } = &mut self.scratch;
+        jq.copy_from(&self.jt);
+        if with_p {
+            jpq.copy_from(&self.jp);
+        }
+        phi.as_mut_slice().fill(0.0);
         let gyro = match (self.layout.gyro, gyro, &self.imu) {
             (Some(b), Some(w), Some(s)) => Some((b, w, s.mount(fd).rotation)),
             _ => None,
@@ -327,35 +390,33 @@ impl<'a> Eskf<'a> {
                 let e = lie::exp_so3(&omega);
                 let rot = self.x.rotation * e;
                 let et = e.inverse().to_rotation_matrix().into_inner();
-                phi.view_mut((0, 6), (3, 3))
-                    .copy_from(&DMatrix::from_iterator(3, 3, et.iter().copied()));
+                phi.fixed_view_mut::<3, 3>(0, 6).copy_from(&et);
                 let d = -lie::jr_so3(&omega) * mr * dt;
-                phi.view_mut((0, b + 3 * fd), (3, 3))
-                    .copy_from(&DMatrix::from_iterator(3, 3, d.iter().copied()));
+                phi.fixed_view_mut::<3, 3>(0, b + 3 * fd).copy_from(&d);
                 // the model's position, seen from the gyro's rotation
                 let c = (rot.inverse() * g.rotation)
                     .to_rotation_matrix()
                     .into_inner();
-                let c = DMatrix::from_iterator(3, 3, c.iter().copied());
-                let fix = |j: &mut DMatrix<f64>| {
-                    let pos = &c * j.rows(3, 3);
-                    j.rows_mut(3, 3).copy_from(&pos);
-                    j.rows_mut(0, 3).fill(0.0);
+                let fix = |j: &mut TangentJac| {
+                    for mut col in j.column_iter_mut() {
+                        let pos = c * col.fixed_rows::<3>(3);
+                        col.fixed_rows_mut::<3>(3).copy_from(&pos);
+                        col.fixed_rows_mut::<3>(0).fill(0.0);
+                    }
                 };
-                fix(&mut jt);
-                if let Some(jp) = jp.as_mut() {
-                    fix(jp);
+                fix(jq);
+                if with_p {
+                    fix(jpq);
                 }
                 self.x = Isometry3::from_parts(g.translation, rot);
             }
         }
         if let Some(w) = self.layout.walk {
-            phi.view_mut((0, w), (6, jt.ncols())).copy_from(&jt);
+            phi.view_mut((0, w), (6, jq.ncols())).copy_from(jq);
         }
-        if let (Some(c), Some(jp)) = (self.layout.calib, &jp) {
-            phi.view_mut((0, c), (6, jp.ncols())).copy_from(jp);
+        if let Some(c) = self.layout.calib {
+            phi.view_mut((0, c), (6, jpq.ncols())).copy_from(jpq);
         }
-        (phi, jt)
     }
 
     /// Propagate to the commanded lengths `u`; `gyro`: the free IMU's gyro
@@ -367,17 +428,21 @@ impl<'a> Eskf<'a> {
     /// angle random walk, and the biases' random walks.
     pub fn predict(&mut self, u: &[Tendons], gyro: Option<Vector3<f64>>) {
         let dt = self.asm.dt;
-        let (phi, jt) = self.transition(u, gyro);
+        self.transition_into(u, gyro);
         let used_gyro = self.last_gyro;
         // P ← Φ P Φᵀ, Φ = I but for the rows of X
-        self.transform_rows(6, &phi);
+        let Scratch {
+            phi, rt, cols, jq, ..
+        } = &mut self.scratch;
+        transform_rows(&mut self.p, 6, phi, rt, cols);
         let q = if self.layout.walk.is_some() {
             self.asm.noise.powi(2)
         } else {
             self.asm.noise.powi(2) + self.asm.walk.powi(2) * dt
         };
-        let mut qx = &jt * jt.transpose() * q;
-        qx = (&qx + qx.transpose()) * 0.5;
+        let jj = gram(jq);
+        let mut qx = jj * q;
+        qx = (qx + qx.transpose()) * 0.5;
         if let (true, Some(s)) = (used_gyro, &self.imu) {
             let a = s.model.gyro.noise_density.powi(2) * dt;
             for i in 0..3 {
@@ -387,24 +452,22 @@ impl<'a> Eskf<'a> {
         for i in 0..6 {
             qx[(i, i)] += self.model_var[i / 3];
         }
-        let mut px = self.p.view_mut((6, 6), (6, 6));
-        px += qx;
         if let Some(w) = self.layout.walk {
             let a = self.asm.walk.powi(2) * dt;
-            let m = self.walk.len() * 3;
-            let jq = &jt * a;
-            let xx = &jq * jt.transpose();
-            let xx = (&xx + xx.transpose()) * 0.5;
-            let mut px = self.p.view_mut((6, 6), (6, 6));
-            px += &xx;
-            let mut pxw = self.p.view_mut((6, w), (6, m));
-            pxw += &jq;
-            let mut pwx = self.p.view_mut((w, 6), (m, 6));
-            pwx += jq.transpose();
-            for i in 0..m {
-                self.p[(w + i, w + i)] += a;
+            let xx = jj * a;
+            qx += (xx + xx.transpose()) * 0.5;
+            // δw += ν, δX += J ν: the cross term J σ_w² dt, both ways
+            for (c, col) in jq.column_iter().enumerate() {
+                for (i, x) in col.iter().enumerate() {
+                    let v = x * a;
+                    self.p[(6 + i, w + c)] += v;
+                    self.p[(w + c, 6 + i)] += v;
+                }
+                self.p[(w + c, w + c)] += a;
             }
         }
+        let mut px = self.p.fixed_view_mut::<6, 6>(6, 6);
+        px += qx;
         if let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) {
             for d in 0..2 {
                 for i in 0..3 {
@@ -420,62 +483,47 @@ impl<'a> Eskf<'a> {
         }
     }
 
-    /// `P ← Φ P Φᵀ` for `Φ` the identity but for `k` rows from `o`, given
-    /// as `phi` (k × n): `R = Φ_o P` replaces those rows and (by symmetry)
-    /// columns, and the `k × k` block becomes `R Φ_oᵀ`, symmetrized. `P`
-    /// stays exactly symmetric.
-    fn transform_rows(&mut self, o: usize, phi: &DMatrix<f64>) {
-        let k = phi.nrows();
-        let n = self.p.ncols();
-        // Φ_o is sparse (the model's column blocks; all zero when X is the
-        // model's, without a gyro): R = Σ_c Φ_o[:, c] P[c, :] and
-        // R Φ_oᵀ = Σ_c R[:, c] Φ_o[:, c]ᵀ over its nonzero columns only
-        // (P[c, :] = P[:, c]ᵀ, P symmetric).
-        let cols: Vec<usize> = (0..phi.ncols())
-            .filter(|&c| phi.column(c).iter().any(|&x| x != 0.0))
-            .collect();
-        let mut r = DMatrix::zeros(k, n);
-        for &c in &cols {
-            for j in 0..n {
-                let pcj = self.p[(c, j)];
-                for i in 0..k {
-                    r[(i, j)] += phi[(i, c)] * pcj;
-                }
-            }
-        }
-        let mut blk = DMatrix::zeros(k, k);
-        for &c in &cols {
-            for j in 0..k {
-                let f = phi[(j, c)];
-                for i in 0..k {
-                    blk[(i, j)] += r[(i, c)] * f;
-                }
-            }
-        }
-        let blk = (&blk + blk.transpose()) * 0.5;
-        self.p.rows_mut(o, k).copy_from(&r);
-        self.p.columns_mut(o, k).copy_from(&r.transpose());
-        self.p.view_mut((o, o), (k, k)).copy_from(&blk);
-    }
-
     /// A generic update: innovation, `H` as column blocks, noise.
     ///
     /// `U = P Hᵀ`, `S = H U + R`, `K = U S⁻¹` with the consider rows set to
     /// zero (Schmidt); the Joseph form with that gain reduces to
     /// `P ← P − U S⁻¹ Uᵀ = P − W Wᵀ` (`W = U L⁻ᵀ`, `S = L Lᵀ`) everywhere
-    /// but the consider block, which keeps its value.
+    /// but the consider block, which keeps its value. The products run
+    /// over `H`'s blocks and the columns of `P` (slices, 3 × 3 fixed-size
+    /// algebra for `S`), with no allocation.
     pub fn update(&mut self, m: &Measurement) -> bool {
         let n = self.layout.n;
-        let k_dim = m.nu.len();
-        let mut u = DMatrix::zeros(n, k_dim);
+        let Scratch { w, dx, live, .. } = &mut self.scratch;
+        w.clear();
+        w.resize(3 * n, 0.0);
+        // U[:, j] = Σ_c P[:, c] H[j, c] (P symmetric, column-major), one
+        // pass per column of P (an identity block adds its columns)
+        let p = self.p.as_slice();
+        let (u0, rest) = w.split_at_mut(n);
+        let (u1, u2) = rest.split_at_mut(n);
         for (c, b) in &m.h {
-            u.gemm(1.0, &self.p.columns(*c, b.ncols()), &b.transpose(), 1.0);
+            let identity = *b == Matrix3::identity();
+            for l in 0..3 {
+                let pc = &p[(c + l) * n..(c + l + 1) * n];
+                if identity {
+                    let u = [&mut *u0, &mut *u1, &mut *u2][l].iter_mut();
+                    u.zip(pc).for_each(|(u, x)| *u += x);
+                } else {
+                    axpy3(u0, u1, u2, [b[(0, l)], b[(1, l)], b[(2, l)]], pc);
+                }
+            }
         }
-        let mut s = m.r.clone();
+        // S = H U + R
+        let mut s = m.r;
         for (c, b) in &m.h {
-            s.gemm(1.0, b, &u.rows(*c, b.ncols()), 1.0);
+            let uc = Matrix3::from_fn(|i, j| w[j * n + c + i]);
+            if *b == Matrix3::identity() {
+                s += uc;
+            } else {
+                s += b * uc;
+            }
         }
-        let s = (&s + s.transpose()) * 0.5;
+        let s = (s + s.transpose()) * 0.5;
         let Some(chol) = s.cholesky() else {
             return false;
         };
@@ -483,33 +531,43 @@ impl<'a> Eskf<'a> {
         let Some(li) = chol.l().try_inverse() else {
             return false;
         };
-        let w = &u * li.transpose();
-        let mut dx = &w * (&li * &m.nu);
-        // P −= W Wᵀ, column by column; entry (i, j) and (j, i) are the same
-        // products summed in the same order, so P stays exactly symmetric
-        for j in 0..n {
-            let mut pj = self.p.column_mut(j);
-            for r in 0..k_dim {
-                pj.axpy(-w[(j, r)], &w.column(r), 1.0);
-            }
+        let z = li * m.nu;
+        let (w0, rest) = w.split_at_mut(n);
+        let (w0, (w1, w2)) = (w0, rest.split_at_mut(n));
+        let (w1, w2) = (&mut w1[..n], &mut w2[..n]);
+        dx.clear();
+        dx.resize(n, 0.0);
+        let dx = &mut dx[..n];
+        for i in 0..n {
+            // L⁻¹ is lower triangular
+            let (a, b, c) = (w0[i], w1[i], w2[i]);
+            w0[i] = a * li[(0, 0)];
+            w1[i] = a * li[(1, 0)] + b * li[(1, 1)];
+            w2[i] = a * li[(2, 0)] + b * li[(2, 1)] + c * li[(2, 2)];
+            dx[i] = w0[i] * z[0] + w1[i] * z[1] + w2[i] * z[2];
         }
-        if let (Some(c), true) = (self.layout.calib, self.consider) {
-            let cw = 3 * self.calib.len();
-            dx.rows_mut(c, cw).fill(0.0);
-            for j in c..c + cw {
-                let mut pj = self.p.column_mut(j);
-                let mut pj = pj.rows_mut(c, cw);
-                for r in 0..k_dim {
-                    pj.axpy(w[(j, r)], &w.column(r).rows(c, cw), 1.0);
-                }
-            }
+        // P −= W Wᵀ (the consider block, Schmidt, keeps its value)
+        let consider = match (self.layout.calib, self.consider) {
+            (Some(c), true) => c..c + 3 * self.calib.len(),
+            _ => n..n,
+        };
+        live_rows(w0, w1, w2, &consider, live);
+        downdate(self.p.as_mut_slice(), n, [w0, w1, w2], live);
+        for x in &mut dx[consider.start.min(n)..consider.end.min(n)] {
+            *x = 0.0;
         }
-        self.inject(&dx);
+        let dx = std::mem::take(&mut self.scratch.dx);
+        self.inject_slice(&dx);
+        self.scratch.dx = dx;
         true
     }
 
     /// Add a correction to the nominal state.
     pub fn inject(&mut self, dx: &DVector<f64>) {
+        self.inject_slice(dx.as_slice());
+    }
+
+    fn inject_slice(&mut self, dx: &[f64]) {
         let v6 = |o: usize| Vector6::from_fn(|i, _| dx[o + i]);
         self.anchor = lie::retract(&self.anchor, &v6(0));
         self.x = lie::retract(&self.x, &v6(6));
@@ -545,25 +603,35 @@ impl<'a> Eskf<'a> {
     /// `H = [D_b on δX, D_a J on δw, D_a J_θ on δθ]` (rotation rows of
     /// [`lie::local_jacobians`]), `R = D_a J σ_n² Jᵀ D_aᵀ`.
     pub fn model_measurement(&mut self, u: &[Tendons]) -> Measurement {
+        let mut m = Measurement::empty();
+        self.model_measurement_into(u, &mut m);
+        m
+    }
+
+    fn model_measurement_into(&mut self, u: &[Tendons], m: &mut Measurement) {
         let with_p = self.layout.calib.is_some();
         let g = self.model(u, with_p);
         let (da, db) = lie::local_jacobians(&g, &self.x);
         let res = lie::local(&g, &self.x);
-        let nu = DVector::from_iterator(3, (-res).iter().take(3).copied());
-        let da = to_dyn6(&da);
-        let daj = (&da * to_dyn(&self.jt)).rows(0, 3).clone_owned();
-        let mut h: Vec<Block> = vec![(6, to_dyn6(&db).rows(0, 3).clone_owned())];
-        if let Some(w) = self.layout.walk {
-            h.push((w, daj.clone()));
+        m.nu = -res.fixed_rows::<3>(0);
+        m.h.clear();
+        m.h.push((6, db.fixed_view::<3, 3>(0, 0).into_owned()));
+        m.h.push((9, db.fixed_view::<3, 3>(0, 3).into_owned()));
+        let dr = da.fixed_rows::<3>(0);
+        let mut r = Matrix3::zeros();
+        for k in 0..self.walk.len() {
+            let b = dr * self.jt.fixed_columns::<3>(3 * k);
+            r += b * b.transpose();
+            if let Some(w) = self.layout.walk {
+                m.h.push((w + 3 * k, b));
+            }
         }
         if let Some(c) = self.layout.calib {
-            h.push((c, (&da * to_dyn(&self.jp)).rows(0, 3).clone_owned()));
+            for k in 0..self.calib.len() {
+                m.h.push((c + 3 * k, dr * self.jp.fixed_columns::<3>(3 * k)));
+            }
         }
-        let mut r = &daj * daj.transpose() * self.asm.noise.powi(2);
-        for i in 0..3 {
-            r[(i, i)] += FLOOR;
-        }
-        Measurement { nu, h, r }
+        m.r = r * self.asm.noise.powi(2) + Matrix3::identity() * FLOOR;
     }
 
     /// The PCC model as a measurement (see [`Self::model_measurement`]);
@@ -572,8 +640,11 @@ impl<'a> Eskf<'a> {
         if !self.last_gyro {
             return false;
         }
-        let m = self.model_measurement(u);
-        self.update(&m)
+        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
+        self.model_measurement_into(u, &mut m);
+        let ok = self.update(&m);
+        self.scratch.meas = m;
+        ok
     }
 
     /// World orientation estimate of disk `d` (0 bottom, 1 top).
@@ -589,35 +660,43 @@ impl<'a> Eskf<'a> {
     /// `ν = Log(q R̂_dᵀ) − b_d`, `H = [J R̂_A on δφ_A, J R̂_d on δφ_X (free disk),
     /// I on δb_d]` with `J = J_r⁻¹(Log(q R̂_dᵀ))`.
     pub fn ahrs_measurement(&self, d: usize, q: &UnitQuaternion<f64>) -> Option<Measurement> {
+        let mut m = Measurement::empty();
+        self.ahrs_measurement_into(d, q, &mut m).then_some(m)
+    }
+
+    fn ahrs_measurement_into(
+        &self,
+        d: usize,
+        q: &UnitQuaternion<f64>,
+        m: &mut Measurement,
+    ) -> bool {
         let (Some(b), Some(s)) = (self.layout.ahrs, &self.imu) else {
-            return None;
+            return false;
         };
         let noise = s.model.ahrs.noise;
         let rd = self.disk_rotation(d);
         let r0 = lie::log_so3(&(q * rd.inverse()));
-        let res = r0 - self.ahrs_bias[d];
-        let nu = DVector::from_iterator(3, res.iter().copied());
+        m.nu = r0 - self.ahrs_bias[d];
         let ji = lie::jr_inv_so3(&r0);
-        let ra = ji * self.anchor.rotation.to_rotation_matrix().into_inner();
-        let rdm = ji * rd.to_rotation_matrix().into_inner();
-        let m3 = |m: Matrix3<f64>| DMatrix::from_iterator(3, 3, m.iter().copied());
-        let mut h: Vec<Block> = vec![(0, m3(ra)), (b + 3 * d, m3(Matrix3::identity()))];
-        if d == self.free_disk() {
-            h.push((6, m3(rdm)));
-        }
-        let r = DMatrix::from_diagonal(&DVector::from_iterator(
-            3,
-            noise.iter().map(|x| x * x + FLOOR),
+        m.h.clear();
+        m.h.push((
+            0,
+            ji * self.anchor.rotation.to_rotation_matrix().into_inner(),
         ));
-        Some(Measurement { nu, h, r })
+        m.h.push((b + 3 * d, Matrix3::identity()));
+        if d == self.free_disk() {
+            m.h.push((6, ji * rd.to_rotation_matrix().into_inner()));
+        }
+        m.r = Matrix3::from_diagonal(&Vector3::from(noise.map(|x| x * x + FLOOR)));
+        true
     }
 
     /// An AHRS orientation of disk `d` (see [`Self::ahrs_measurement`]).
     pub fn update_ahrs(&mut self, d: usize, q: &UnitQuaternion<f64>) -> bool {
-        match self.ahrs_measurement(d, q) {
-            Some(m) => self.update(&m),
-            None => false,
-        }
+        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
+        let ok = self.ahrs_measurement_into(d, q, &mut m) && self.update(&m);
+        self.scratch.meas = m;
+        ok
     }
 
     /// The anchored IMU's gyro reads its bias: `ω̃ = β + n`.
@@ -626,12 +705,15 @@ impl<'a> Eskf<'a> {
             return false;
         };
         let d = 1 - self.free_disk();
-        let res = w - self.gyro_bias[d];
-        let nu = DVector::from_iterator(3, res.iter().copied());
         let sg = s.model.gyro.noise_density.powi(2) / self.asm.dt + FLOOR;
-        let h: Vec<Block> = vec![(b + 3 * d, DMatrix::identity(3, 3))];
-        let r = DMatrix::identity(3, 3) * sg;
-        self.update(&Measurement { nu, h, r })
+        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
+        m.nu = w - self.gyro_bias[d];
+        m.h.clear();
+        m.h.push((b + 3 * d, Matrix3::identity()));
+        m.r = Matrix3::identity() * sg;
+        let ok = self.update(&m);
+        self.scratch.meas = m;
+        ok
     }
 
     /// The mode switch: `A ← A·X`, `X ← X⁻¹`, `P ← G P Gᵀ`.
@@ -641,7 +723,8 @@ impl<'a> Eskf<'a> {
         let mut rows = DMatrix::zeros(12, n);
         rows.view_mut((0, 0), (12, 12))
             .copy_from(&DMatrix::from_iterator(12, 12, g.iter().copied()));
-        self.transform_rows(0, &rows);
+        let Scratch { rt, cols, .. } = &mut self.scratch;
+        transform_rows(&mut self.p, 0, &rows, rt, cols);
         self.anchor *= self.x;
         self.x = self.x.inverse();
         self.anchored = self.anchored.other();
@@ -668,6 +751,212 @@ impl<'a> Eskf<'a> {
                 cov: Some(pf),
             },
         )
+    }
+}
+
+/// The runs of rows `i` where `W`'s row is nonzero (`W Wᵀ` is zero on
+/// every other row and column; after a prediction without a gyro, the
+/// rows of `X` are uncorrelated with the anchored disk's AHRS states, for
+/// example), split at the bounds of `consider` and marked when inside it.
+fn live_rows(
+    w0: &[f64],
+    w1: &[f64],
+    w2: &[f64],
+    consider: &Range<usize>,
+    live: &mut Vec<(Range<usize>, bool)>,
+) {
+    live.clear();
+    let mut start = None;
+    let n = w0.len();
+    for i in 0..=n {
+        let on = i < n && (w0[i] != 0.0 || w1[i] != 0.0 || w2[i] != 0.0);
+        let cut = i == consider.start || i == consider.end;
+        if let Some(s) = start
+            && (!on || cut)
+        {
+            live.push((s..i, consider.contains(&s)));
+            start = None;
+        }
+        if on && start.is_none() {
+            start = Some(i);
+        }
+    }
+}
+
+/// `P −= W Wᵀ` over the live rows and columns ([`live_rows`]), but not on
+/// the consider × consider block. Entries `(i, j)` and `(j, i)` are the
+/// same three products summed in the same order, so `P` stays exactly
+/// symmetric.
+fn downdate(ps: &mut [f64], n: usize, w: [&[f64]; 3], live: &[(Range<usize>, bool)]) {
+    for (cols, cc) in live {
+        for (rows, rc) in live {
+            if !(*cc && *rc) {
+                downdate_block(ps, n, w, cols.clone(), rows.clone());
+            }
+        }
+    }
+}
+
+/// `P[rows, cols] −= W[rows] W[cols]ᵀ`, two columns per pass
+/// ([`sub3x2`]: `W`'s rows loaded once per pair).
+fn downdate_block(
+    ps: &mut [f64],
+    n: usize,
+    w: [&[f64]; 3],
+    cols: Range<usize>,
+    rows: Range<usize>,
+) {
+    let r = rows.clone();
+    let (w0, w1, w2) = (&w[0][r.clone()], &w[1][r.clone()], &w[2][r]);
+    let a = |j: usize| [w[0][j], w[1][j], w[2][j]];
+    let block = &mut ps[cols.start * n..cols.end * n];
+    let mut pairs = block.chunks_exact_mut(2 * n);
+    let mut j = cols.start;
+    for pair in &mut pairs {
+        let (y, z) = pair.split_at_mut(n);
+        sub3x2(
+            &mut y[rows.clone()],
+            &mut z[rows.clone()],
+            w0,
+            w1,
+            w2,
+            a(j),
+            a(j + 1),
+        );
+        j += 2;
+    }
+    let rest = pairs.into_remainder();
+    if !rest.is_empty() {
+        sub3(&mut rest[rows], w0, w1, w2, a(j));
+    }
+}
+
+/// `y += a x` on the first `y.len()` entries.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
+}
+
+/// `u_j += f_j x` for the three columns `u_j` of `U`, in one pass over `x`.
+// not inlined: its slices keep their no-alias guarantee (no runtime
+// overlap checks before the vector loop)
+#[inline(never)]
+fn axpy3(u0: &mut [f64], u1: &mut [f64], u2: &mut [f64], f: [f64; 3], x: &[f64]) {
+    let it = u0.iter_mut().zip(u1.iter_mut()).zip(u2.iter_mut());
+    for (((a, b), c), x) in it.zip(x) {
+        *a += f[0] * x;
+        *b += f[1] * x;
+        *c += f[2] * x;
+    }
+}
+
+/// `y −= W a`, `z −= W b` for the columns `w_r` of `W` (`W` read once).
+/// Each entry is `y_i − (w0_i a₀ + w1_i a₁ + w2_i a₂)`, as in [`sub3`].
+// not inlined: its slices keep their no-alias guarantee (no runtime
+// overlap checks before the vector loop)
+#[inline(never)]
+fn sub3x2(
+    y: &mut [f64],
+    z: &mut [f64],
+    w0: &[f64],
+    w1: &[f64],
+    w2: &[f64],
+    a: [f64; 3],
+    b: [f64; 3],
+) {
+    let it = y.iter_mut().zip(z.iter_mut()).zip(w0).zip(w1).zip(w2);
+    for ((((y, z), c0), c1), c2) in it {
+        *y -= c0 * a[0] + c1 * a[1] + c2 * a[2];
+        *z -= c0 * b[0] + c1 * b[1] + c2 * b[2];
+    }
+}
+
+/// `y −= b0 a₀ + b1 a₁ + b2 a₂` on the first `y.len()` entries.
+// not inlined: its slices keep their no-alias guarantee (no runtime
+// overlap checks before the vector loop)
+#[inline(never)]
+fn sub3(y: &mut [f64], b0: &[f64], b1: &[f64], b2: &[f64], a: [f64; 3]) {
+    for (((y, c0), c1), c2) in y.iter_mut().zip(b0).zip(b1).zip(b2) {
+        *y -= c0 * a[0] + c1 * a[1] + c2 * a[2];
+    }
+}
+
+/// `P ← Φ P Φᵀ` for `Φ` the identity but for `k ≤ 12` rows from `o`,
+/// given as `phi` (k × n): `R = Φ_o P` replaces those rows and (by
+/// symmetry) columns, and the `k × k` block becomes `R Φ_oᵀ`, symmetrized.
+/// `P` stays exactly symmetric. `rt` and `cols` are scratch.
+///
+/// `Φ_o` is sparse (the model's column blocks; all zero when `X` is the
+/// model's, without a gyro): `Rᵀ = Σ_c P[:, c] Φ_o[:, c]ᵀ` and
+/// `R Φ_oᵀ = Σ_c R[:, c] Φ_o[:, c]ᵀ` run over its nonzero columns only
+/// (`P[c, :] = P[:, c]ᵀ`, `P` symmetric), as column slices.
+fn transform_rows(
+    p: &mut DMatrix<f64>,
+    o: usize,
+    phi: &DMatrix<f64>,
+    rt: &mut Vec<f64>,
+    cols: &mut Vec<usize>,
+) {
+    const K: usize = 12;
+    let k = phi.nrows();
+    let n = p.ncols();
+    assert!(k <= K, "transform_rows: at most {K} rows");
+    cols.clear();
+    cols.extend(
+        phi.as_slice()
+            .chunks_exact(k)
+            .enumerate()
+            .filter(|(_, c)| c.iter().any(|&x| x != 0.0))
+            .map(|(c, _)| c),
+    );
+    let ps = p.as_mut_slice();
+    if cols.is_empty() {
+        // Φ_o = 0 (X is the model's): the rows and columns are zero
+        ps[o * n..(o + k) * n].fill(0.0);
+        for col in ps.chunks_exact_mut(n) {
+            col[o..o + k].fill(0.0);
+        }
+        return;
+    }
+    rt.clear();
+    rt.resize(n * k, 0.0);
+    for &c in cols.iter() {
+        let pc = &ps[c * n..(c + 1) * n];
+        for (ri, f) in rt
+            .chunks_exact_mut(n)
+            .zip(&phi.as_slice()[c * k..(c + 1) * k])
+        {
+            if *f != 0.0 {
+                axpy(ri, *f, pc);
+            }
+        }
+    }
+    // blk[j][i] = (R Φ_oᵀ)[i, j]
+    let mut blk = [[0.0; K]; K];
+    for &c in cols.iter() {
+        let fc = &phi.as_slice()[c * k..(c + 1) * k];
+        for (bj, f) in blk.iter_mut().zip(fc) {
+            if *f != 0.0 {
+                for (b, ri) in bj.iter_mut().zip(rt.chunks_exact(n)) {
+                    *b += ri[c] * f;
+                }
+            }
+        }
+    }
+    // the rows o.. (by column, k contiguous entries each), then the columns
+    for (j, col) in ps.chunks_exact_mut(n).enumerate() {
+        for (x, ri) in col[o..o + k].iter_mut().zip(rt.chunks_exact(n)) {
+            *x = ri[j];
+        }
+    }
+    for (i, ri) in rt.chunks_exact(n).enumerate() {
+        ps[(o + i) * n..(o + i + 1) * n].copy_from_slice(ri);
+    }
+    for j in 0..k {
+        for i in 0..k {
+            ps[(o + j) * n + o + i] = 0.5 * (blk[j][i] + blk[i][j]);
+        }
     }
 }
 
@@ -909,6 +1198,86 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn update_equals_the_dense_schmidt_joseph_form() {
+        // P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ and δx = K ν with
+        // K = P Hᵀ S⁻¹, its consider rows set to zero, all dense
+        let (m, spec) = setup();
+        let u = vec![
+            [0.051, 0.054, 0.053],
+            [0.046, 0.040, 0.047],
+            [0.059, 0.059, 0.051],
+        ];
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.35));
+        for (end, consider) in [(End::Bottom, true), (End::Top, true), (End::Bottom, false)] {
+            for which in 0..3 {
+                let mut f = filter(&m, &spec, end);
+                f.consider = consider;
+                let n = f.layout.n;
+                let a = DMatrix::from_fn(n, n, |i, j| {
+                    ((i * 7 + j * 3) % 11) as f64 * 1e-3 + if i == j { 1e-2 } else { 0.0 }
+                });
+                f.p = &a * a.transpose();
+                let meas = match which {
+                    0 | 1 => f.ahrs_measurement(which, &q).unwrap(),
+                    _ => f.model_measurement(&u),
+                };
+                let h = dense(&meas, n);
+                let r = DMatrix::from_iterator(3, 3, meas.r.iter().copied());
+                let p = f.p.clone();
+                let s = &h * &p * h.transpose() + &r;
+                let mut k = &p * h.transpose() * s.try_inverse().unwrap();
+                let (c, cw) = (f.layout.calib.unwrap(), 3 * f.calib.len());
+                if consider {
+                    k.rows_mut(c, cw).fill(0.0);
+                }
+                let ikh = DMatrix::identity(n, n) - &k * &h;
+                let expect = &ikh * &p * ikh.transpose() + &k * &r * k.transpose();
+                let dx = &k * DVector::from_iterator(3, meas.nu.iter().copied());
+                let before = f.clone();
+                assert!(f.update(&meas));
+                let err = (&f.p - &expect).amax() / p.amax();
+                assert!(
+                    err < 1e-12,
+                    "{end:?} {which} consider {consider}: P off by {err:e}"
+                );
+                assert!(
+                    (&f.p - f.p.transpose()).amax() == 0.0,
+                    "P exactly symmetric"
+                );
+                if consider {
+                    assert_eq!(
+                        f.p.view((c, c), (cw, cw)),
+                        p.view((c, c), (cw, cw)),
+                        "the consider block keeps its value"
+                    );
+                }
+                // the nominal state moved by δx = K ν
+                let mut got = DVector::zeros(n);
+                got.rows_mut(0, 6)
+                    .copy_from(&lie::local(&before.anchor, &f.anchor));
+                got.rows_mut(6, 6).copy_from(&lie::local(&before.x, &f.x));
+                let (b, g) = (f.layout.ahrs.unwrap(), f.layout.gyro.unwrap());
+                for d in 0..2 {
+                    got.rows_mut(b + 3 * d, 3)
+                        .copy_from(&(f.ahrs_bias[d] - before.ahrs_bias[d]));
+                    got.rows_mut(g + 3 * d, 3)
+                        .copy_from(&(f.gyro_bias[d] - before.gyro_bias[d]));
+                }
+                let w = f.layout.walk.unwrap();
+                for s in 0..f.walk.len() {
+                    for i in 0..3 {
+                        got[w + 3 * s + i] = f.walk[s][i] - before.walk[s][i];
+                        got[c + 3 * s + i] = f.calib[s][i] - before.calib[s][i];
+                    }
+                }
+                let err = (&got - &dx).amax() / dx.amax();
+                assert!(err < 1e-9, "{end:?} {which}: δx off by {err:e}");
+                assert!(dx.amax() > 1e-6, "a correction that could be wrong");
             }
         }
     }
