@@ -38,6 +38,20 @@
 //! correlations are carried (the Joseph form with that gain leaves their
 //! block of `P` as it was); the calibration is observable only weakly
 //! (through products with the walk) and an EKF estimate of it is biased.
+//!
+//! # Performance
+//!
+//! A step allocates nothing (buffers in `Scratch`). Every measurement is a
+//! rotation (3-dimensional), so `H` is a list of 3 × 3 column blocks and
+//! `S`, its Cholesky factor `L` and `L⁻¹` are fixed-size. `U = P Hᵀ` is
+//! one pass over each of `P`'s columns that `H` touches (an identity block
+//! adds its columns), and `P −= W Wᵀ` runs only over the runs of rows
+//! where `W` is nonzero (`W Wᵀ` is zero elsewhere: after a prediction
+//! without a gyro, `X` is uncorrelated with the anchored disk's states, so
+//! that disk's AHRS update touches 12 of the 18 rows and columns), two
+//! columns per pass so that `W`'s rows are loaded once per pair. The
+//! prediction transforms only `Φ`'s nonzero columns (none without a gyro,
+//! walk or calibration states: `X`'s rows are then reset to `Q`).
 
 use std::ops::Range;
 
