@@ -583,8 +583,16 @@ impl<'a> Eskf<'a> {
 
     fn inject_slice(&mut self, dx: &[f64]) {
         let v6 = |o: usize| Vector6::from_fn(|i, _| dx[o + i]);
-        self.anchor = lie::retract(&self.anchor, &v6(0));
-        self.x = lie::retract(&self.x, &v6(6));
+        // a zero correction is skipped (exactly the identity: an update that
+        // does not reach X, such as the anchored disk's AHRS after a
+        // prediction without a gyro)
+        let (da, dxx) = (v6(0), v6(6));
+        if da != Vector6::zeros() {
+            self.anchor = lie::retract(&self.anchor, &da);
+        }
+        if dxx != Vector6::zeros() {
+            self.x = lie::retract(&self.x, &dxx);
+        }
         if let Some(b) = self.layout.ahrs {
             for d in 0..2 {
                 self.ahrs_bias[d] += Vector3::from_fn(|i, _| dx[b + 3 * d + i]);
