@@ -1,5 +1,6 @@
 //! Instruction-count probe of the filters: `N` steps of the EKF (predict + update) or, with
-//! `ESKF=1`, of the ESKF (18 states: poses and AHRS biases; predict and both AHRS updates), on
+//! `ESKF=1`, of the ESKF (18 states: poses and AHRS biases; predict and both AHRS updates; with
+//! `GYRO=1` poses and gyro biases: predict on the gyro, the model and zero-rate updates), on
 //! the inputs of `benches/estimation.rs`. On a shared machine, where wall times wander,
 //! `valgrind --tool=callgrind` of `N = 1` and `N = 2001` gives the instructions per step:
 //! `cargo run --release --example ekf_probe -- N`. With `TIME=1` it also prints the least time
@@ -48,7 +49,13 @@ fn main() {
             use_gyro: true,
             use_orientation: true,
         };
-        let spec = ImuSpec::new(imu, ImuKind::Orientation);
+        let gyro = std::env::var("GYRO").is_ok();
+        let kind = if gyro {
+            ImuKind::Raw
+        } else {
+            ImuKind::Orientation
+        };
+        let spec = ImuSpec::new(imu, kind);
         let mut f = Eskf::new(
             &m.sections,
             &cfg,
@@ -58,10 +65,17 @@ fn main() {
             &us[0],
             Isometry3::identity(),
         );
+        let w = Vector3::new(0.01, -0.02, 0.005);
         let best = batches(n, |k| {
-            f.predict(&us[k % 1000], None);
-            f.update_ahrs(0, &qa);
-            f.update_ahrs(1, &qf);
+            if gyro {
+                f.predict(&us[k % 1000], Some(w));
+                f.update_model(&us[k % 1000]);
+                f.update_zupt(&w);
+            } else {
+                f.predict(&us[k % 1000], None);
+                f.update_ahrs(0, &qa);
+                f.update_ahrs(1, &qf);
+            }
         });
         println!("{} {best}", f.p[(0, 0)]);
         return;

@@ -219,6 +219,10 @@ pub struct Eskf<'a> {
     tmp: Vec<Tendons>,
     frames: Frames,
     scratch: Scratch,
+    /// The inputs and pose of the last [`Self::model`] evaluation.
+    last_model: Option<(End, bool, Isometry3<f64>)>,
+    last_lengths: Vec<Tendons>,
+    last_calib: Vec<Calib>,
 }
 
 const FLOOR: f64 = 1e-14;
@@ -271,6 +275,9 @@ impl<'a> Eskf<'a> {
             tmp: Vec::with_capacity(ns),
             frames: Vec::with_capacity(ns),
             scratch: Scratch::new(layout.n, ns),
+            last_model: None,
+            last_lengths: Vec::with_capacity(ns),
+            last_calib: Vec::with_capacity(ns),
         };
         let n2 = asm.noise * asm.noise;
         let with_p = layout.calib.is_some();
@@ -325,6 +332,9 @@ impl<'a> Eskf<'a> {
     }
 
     /// `g(u + w; θ)` with its Jacobians in `self.jt` (and `self.jp`).
+    /// The last evaluation is reused when its inputs are the same bit for
+    /// bit (the PCC model as a measurement right after the prediction to
+    /// the same lengths).
     fn model(&mut self, u: &[Tendons], with_params: bool) -> Isometry3<f64> {
         self.tmp.clear();
         self.tmp.extend(
@@ -332,9 +342,17 @@ impl<'a> Eskf<'a> {
                 .zip(&self.walk)
                 .map(|(a, w)| [a[0] + w[0], a[1] + w[1], a[2] + w[2]]),
         );
+        if let Some((end, params, g)) = self.last_model
+            && end == self.anchored
+            && (params || !with_params)
+            && self.last_lengths == self.tmp
+            && self.last_calib == self.calib
+        {
+            return g;
+        }
         calibrated(self.nominal, &self.calib, &mut self.secs);
         let jp = with_params.then_some(&mut self.jp);
-        jacobians_into(
+        let g = jacobians_into(
             &self.secs,
             self.anchored,
             &self.tmp,
@@ -342,7 +360,11 @@ impl<'a> Eskf<'a> {
             &mut self.jt,
             jp,
             &mut self.frames,
-        )
+        );
+        self.last_model = Some((self.anchored, with_params, g));
+        self.last_lengths.clone_from(&self.tmp);
+        self.last_calib.clone_from(&self.calib);
+        g
     }
 
     fn free_disk(&self) -> usize {
