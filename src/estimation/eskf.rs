@@ -55,7 +55,10 @@
 
 use std::ops::Range;
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Matrix6, SMatrix, SVector, UnitQuaternion, Vector3,
+    Vector6,
+};
 
 use super::config::EskfConfig;
 use super::model::{Calib, Frames, TangentJac, calibrated, gram, jacobians_into};
@@ -152,10 +155,8 @@ struct Scratch {
     dx: Vec<f64>,
     /// The rows of `Φ` for `δX` (6 × n).
     phi: DMatrix<f64>,
-    /// `(Φ_o P)ᵀ` (n × k, column-major) in [`transform_rows`].
-    rt: Vec<f64>,
-    /// The nonzero columns of `Φ_o`.
-    cols: Vec<usize>,
+    /// The columns of `Φ_o P` in [`transform_rows`].
+    rt: Vec<SVector<f64, 6>>,
     /// The runs of rows where `W` is nonzero, and whether they are
     /// consider rows.
     live: Vec<(Range<usize>, bool)>,
@@ -173,8 +174,7 @@ impl Scratch {
             w: Vec::with_capacity(3 * n),
             dx: Vec::with_capacity(n),
             phi: DMatrix::zeros(6, n),
-            rt: Vec::with_capacity(12 * n),
-            cols: Vec::with_capacity(n),
+            rt: Vec::with_capacity(n),
             live: Vec::with_capacity(n),
             jq: TangentJac::zeros(3 * sections),
             jpq: TangentJac::zeros(3 * sections),
@@ -467,10 +467,8 @@ impl<'a> Eskf<'a> {
         self.transition_into(u, gyro);
         let used_gyro = self.last_gyro;
         // P ← Φ P Φᵀ, Φ = I but for the rows of X
-        let Scratch {
-            phi, rt, cols, jq, ..
-        } = &mut self.scratch;
-        transform_rows(&mut self.p, 6, phi, rt, cols);
+        let Scratch { phi, rt, jq, .. } = &mut self.scratch;
+        transform_rows(&mut self.p, 6, phi, rt);
         let q = if self.layout.walk.is_some() {
             self.asm.noise.powi(2)
         } else {
@@ -767,8 +765,7 @@ impl<'a> Eskf<'a> {
         let mut rows = DMatrix::zeros(12, n);
         rows.view_mut((0, 0), (12, 12))
             .copy_from(&DMatrix::from_iterator(12, 12, g.iter().copied()));
-        let Scratch { rt, cols, .. } = &mut self.scratch;
-        transform_rows(&mut self.p, 0, &rows, rt, cols);
+        transform_rows::<12>(&mut self.p, 0, &rows, &mut Vec::new());
         self.anchor *= self.x;
         self.x = self.x.inverse();
         self.anchored = self.anchored.other();
@@ -875,13 +872,6 @@ fn downdate_block(
     }
 }
 
-/// `y += a x` on the first `y.len()` entries.
-fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
-    for (y, x) in y.iter_mut().zip(x) {
-        *y += a * x;
-    }
-}
-
 /// `u_j += f_j x` for the three columns `u_j` of `U`, in one pass over `x`.
 // not inlined: its slices keep their no-alias guarantee (no runtime
 // overlap checks before the vector loop)
@@ -926,80 +916,62 @@ fn sub3(y: &mut [f64], b0: &[f64], b1: &[f64], b2: &[f64], a: [f64; 3]) {
     }
 }
 
-/// `P ← Φ P Φᵀ` for `Φ` the identity but for `k ≤ 12` rows from `o`,
-/// given as `phi` (k × n): `R = Φ_o P` replaces those rows and (by
-/// symmetry) columns, and the `k × k` block becomes `R Φ_oᵀ`, symmetrized.
-/// `P` stays exactly symmetric. `rt` and `cols` are scratch.
+/// `P ← Φ P Φᵀ` for `Φ` the identity but for `K` rows from `o`, given as
+/// `phi` (K × n): `R = Φ_o P` replaces those rows and (by symmetry)
+/// columns, and the `K × K` block becomes `R Φ_oᵀ`, symmetrized. `P` stays
+/// exactly symmetric. `rt` is scratch (`rt[j] = R[:, j]`).
 ///
 /// `Φ_o` is sparse (the model's column blocks; all zero when `X` is the
-/// model's, without a gyro): `Rᵀ = Σ_c P[:, c] Φ_o[:, c]ᵀ` and
+/// model's, without a gyro): `R[:, j] = Σ_c Φ_o[:, c] P[j, c]` and
 /// `R Φ_oᵀ = Σ_c R[:, c] Φ_o[:, c]ᵀ` run over its nonzero columns only
-/// (`P[c, :] = P[:, c]ᵀ`, `P` symmetric), as column slices.
-fn transform_rows(
+/// (`P[c, j] = P[j, c]`, `P` symmetric), as fixed-size K-vectors.
+fn transform_rows<const K: usize>(
     p: &mut DMatrix<f64>,
     o: usize,
     phi: &DMatrix<f64>,
-    rt: &mut Vec<f64>,
-    cols: &mut Vec<usize>,
+    rt: &mut Vec<SVector<f64, K>>,
 ) {
-    const K: usize = 12;
-    let k = phi.nrows();
     let n = p.ncols();
-    assert!(k <= K, "transform_rows: at most {K} rows");
-    cols.clear();
-    cols.extend(
+    assert_eq!(phi.nrows(), K, "transform_rows: Φ_o has K rows");
+    let nonzero = || {
         phi.as_slice()
-            .chunks_exact(k)
+            .chunks_exact(K)
             .enumerate()
-            .filter(|(_, c)| c.iter().any(|&x| x != 0.0))
-            .map(|(c, _)| c),
-    );
+            .filter(|(_, f)| f.iter().any(|&x| x != 0.0))
+            .map(|(c, f)| (c, SVector::<f64, K>::from_column_slice(f)))
+    };
     let ps = p.as_mut_slice();
-    if cols.is_empty() {
+    if nonzero().next().is_none() {
         // Φ_o = 0 (X is the model's): the rows and columns are zero
-        ps[o * n..(o + k) * n].fill(0.0);
+        ps[o * n..(o + K) * n].fill(0.0);
         for col in ps.chunks_exact_mut(n) {
-            col[o..o + k].fill(0.0);
+            col[o..o + K].fill(0.0);
         }
         return;
     }
     rt.clear();
-    rt.resize(n * k, 0.0);
-    for &c in cols.iter() {
-        let pc = &ps[c * n..(c + 1) * n];
-        for (ri, f) in rt
-            .chunks_exact_mut(n)
-            .zip(&phi.as_slice()[c * k..(c + 1) * k])
-        {
-            if *f != 0.0 {
-                axpy(ri, *f, pc);
-            }
+    rt.resize(n, SVector::zeros());
+    for (c, f) in nonzero() {
+        for (r, x) in rt.iter_mut().zip(&ps[c * n..(c + 1) * n]) {
+            *r += f * *x;
         }
     }
-    // blk[j][i] = (R Φ_oᵀ)[i, j]
-    let mut blk = [[0.0; K]; K];
-    for &c in cols.iter() {
-        let fc = &phi.as_slice()[c * k..(c + 1) * k];
-        for (bj, f) in blk.iter_mut().zip(fc) {
-            if *f != 0.0 {
-                for (b, ri) in bj.iter_mut().zip(rt.chunks_exact(n)) {
-                    *b += ri[c] * f;
-                }
-            }
+    let mut blk = SMatrix::<f64, K, K>::zeros();
+    for (c, f) in nonzero() {
+        blk += rt[c] * f.transpose();
+    }
+    // the rows o.. (K contiguous entries of each column), then the columns
+    for (col, r) in ps.chunks_exact_mut(n).zip(rt.iter()) {
+        col[o..o + K].copy_from_slice(r.as_slice());
+    }
+    for i in 0..K {
+        for (x, r) in ps[(o + i) * n..(o + i + 1) * n].iter_mut().zip(rt.iter()) {
+            *x = r[i];
         }
     }
-    // the rows o.. (by column, k contiguous entries each), then the columns
-    for (j, col) in ps.chunks_exact_mut(n).enumerate() {
-        for (x, ri) in col[o..o + k].iter_mut().zip(rt.chunks_exact(n)) {
-            *x = ri[j];
-        }
-    }
-    for (i, ri) in rt.chunks_exact(n).enumerate() {
-        ps[(o + i) * n..(o + i + 1) * n].copy_from_slice(ri);
-    }
-    for j in 0..k {
-        for i in 0..k {
-            ps[(o + j) * n + o + i] = 0.5 * (blk[j][i] + blk[i][j]);
+    for j in 0..K {
+        for i in 0..K {
+            ps[(o + j) * n + o + i] = 0.5 * (blk[(i, j)] + blk[(j, i)]);
         }
     }
 }
