@@ -41,12 +41,19 @@ fn kresling(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn acceptance_over_20_seeds_on_estimate_climb() {
+    use rayon::prelude::*;
     let base = scene("estimate-climb");
+    // the seeds in parallel, summed in seed order (the same sums every run)
+    let evals: Vec<Evaluation> = (0..20)
+        .into_par_iter()
+        .map(|seed| {
+            let mut s = base.clone();
+            s.seed += seed;
+            evaluate(&s).1
+        })
+        .collect();
     let mut sums: BTreeMap<String, [f64; 3]> = BTreeMap::new();
-    for seed in 0..20 {
-        let mut s = base.clone();
-        s.seed += seed;
-        let (_, e) = evaluate(&s);
+    for e in &evals {
         for (name, m) in &e.metrics {
             let a = sums.entry(name.clone()).or_default();
             a[0] += m.rmse_position / 20.0;
