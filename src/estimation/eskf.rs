@@ -596,6 +596,15 @@ impl<'a> Eskf<'a> {
         true
     }
 
+    /// Build a measurement in the reused buffer (`build` returns false when
+    /// there is none) and update with it.
+    fn update_with(&mut self, build: impl FnOnce(&mut Self, &mut Measurement) -> bool) -> bool {
+        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
+        let ok = build(self, &mut m) && self.update(&m);
+        self.scratch.meas = m;
+        ok
+    }
+
     /// Add a correction to the nominal state.
     pub fn inject(&mut self, dx: &DVector<f64>) {
         self.inject_slice(dx.as_slice());
@@ -682,11 +691,10 @@ impl<'a> Eskf<'a> {
         if !self.last_gyro {
             return false;
         }
-        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
-        self.model_measurement_into(u, &mut m);
-        let ok = self.update(&m);
-        self.scratch.meas = m;
-        ok
+        self.update_with(|f, m| {
+            f.model_measurement_into(u, m);
+            true
+        })
     }
 
     /// World orientation estimate of disk `d` (0 bottom, 1 top).
@@ -735,10 +743,7 @@ impl<'a> Eskf<'a> {
 
     /// An AHRS orientation of disk `d` (see [`Self::ahrs_measurement`]).
     pub fn update_ahrs(&mut self, d: usize, q: &UnitQuaternion<f64>) -> bool {
-        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
-        let ok = self.ahrs_measurement_into(d, q, &mut m) && self.update(&m);
-        self.scratch.meas = m;
-        ok
+        self.update_with(|f, m| f.ahrs_measurement_into(d, q, m))
     }
 
     /// The anchored IMU's gyro reads its bias: `ω̃ = β + n`.
@@ -748,14 +753,13 @@ impl<'a> Eskf<'a> {
         };
         let d = 1 - self.free_disk();
         let sg = s.model.gyro.noise_density.powi(2) / self.asm.dt + FLOOR;
-        let mut m = std::mem::replace(&mut self.scratch.meas, Measurement::empty());
-        m.nu = w - self.gyro_bias[d];
-        m.h.clear();
-        m.h.push((b + 3 * d, Matrix3::identity()));
-        m.r = Matrix3::identity() * sg;
-        let ok = self.update(&m);
-        self.scratch.meas = m;
-        ok
+        self.update_with(|f, m| {
+            m.nu = w - f.gyro_bias[d];
+            m.h.clear();
+            m.h.push((b + 3 * d, Matrix3::identity()));
+            m.r = Matrix3::identity() * sg;
+            true
+        })
     }
 
     /// The mode switch: `A ← A·X`, `X ← X⁻¹`, `P ← G P Gᵀ`.
@@ -1112,6 +1116,15 @@ mod tests {
         (m, spec)
     }
 
+    /// A full, generic SPD matrix `A Aᵀ` (entries of `A` ~ `scale`, its
+    /// diagonal 10 `scale` more).
+    fn generic_covariance(n: usize, scale: f64) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 * scale + if i == j { 10.0 * scale } else { 0.0 }
+        });
+        &a * a.transpose()
+    }
+
     fn unit(n: usize, i: usize, h: f64) -> DVector<f64> {
         let mut v = DVector::zeros(n);
         v[i] = h;
@@ -1234,10 +1247,7 @@ mod tests {
                 let mut f = filter(&m, &spec, end);
                 f.consider = consider;
                 let n = f.layout.n;
-                let a = DMatrix::from_fn(n, n, |i, j| {
-                    ((i * 7 + j * 3) % 11) as f64 * 1e-3 + if i == j { 1e-2 } else { 0.0 }
-                });
-                f.p = &a * a.transpose();
+                f.p = generic_covariance(n, 1e-3);
                 let meas = match which {
                     0 | 1 => f.ahrs_measurement(which, &q).unwrap(),
                     _ => f.model_measurement(&u),
@@ -1304,10 +1314,7 @@ mod tests {
         let mut f = filter(&m, &spec, End::Bottom);
         // a full, generic covariance
         let n = f.layout.n;
-        let a = DMatrix::from_fn(n, n, |i, j| {
-            ((i * 7 + j * 3) % 11) as f64 * 1e-4 + if i == j { 1e-3 } else { 0.0 }
-        });
-        f.p = &a * a.transpose();
+        f.p = generic_covariance(n, 1e-4);
         let (x0, a0, p0) = (f.x, f.anchor, f.p.clone());
         f.rebase();
         assert!(
