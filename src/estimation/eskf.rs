@@ -540,8 +540,14 @@ impl<'a> Eskf<'a> {
             for l in 0..3 {
                 let pc = &p[(c + l) * n..(c + l + 1) * n];
                 if identity {
-                    let u = [&mut *u0, &mut *u1, &mut *u2][l].iter_mut();
-                    u.zip(pc).for_each(|(u, x)| *u += x);
+                    add(
+                        match l {
+                            0 => &mut *u0,
+                            1 => &mut *u1,
+                            _ => &mut *u2,
+                        },
+                        pc,
+                    );
                 } else {
                     axpy3(u0, u1, u2, [b[(0, l)], b[(1, l)], b[(2, l)]], pc);
                 }
@@ -811,20 +817,32 @@ fn live_rows(
     live: &mut Vec<(Range<usize>, bool)>,
 ) {
     live.clear();
+    // a run of rows, split at the bounds of `consider`
+    let mut push = |r: Range<usize>| {
+        let cuts = [consider.start, consider.end];
+        let mut s = r.start;
+        for c in cuts {
+            if s < c && c < r.end {
+                live.push((s..c, consider.contains(&s)));
+                s = c;
+            }
+        }
+        live.push((s..r.end, consider.contains(&s)));
+    };
     let mut start = None;
-    let n = w0.len();
-    for i in 0..=n {
-        let on = i < n && (w0[i] != 0.0 || w1[i] != 0.0 || w2[i] != 0.0);
-        let cut = i == consider.start || i == consider.end;
-        if let Some(s) = start
-            && (!on || cut)
-        {
-            live.push((s..i, consider.contains(&s)));
-            start = None;
+    for (i, ((a, b), c)) in w0.iter().zip(w1).zip(w2).enumerate() {
+        let on = (*a != 0.0) | (*b != 0.0) | (*c != 0.0);
+        match (on, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                push(s..i);
+                start = None;
+            }
+            _ => {}
         }
-        if on && start.is_none() {
-            start = Some(i);
-        }
+    }
+    if let Some(s) = start {
+        push(s..w0.len());
     }
 }
 
@@ -918,6 +936,13 @@ fn sub3(y: &mut [f64], b0: &[f64], b1: &[f64], b2: &[f64], a: [f64; 3]) {
     for (((y, c0), c1), c2) in y.iter_mut().zip(b0).zip(b1).zip(b2) {
         *y -= c0 * a[0] + c1 * a[1] + c2 * a[2];
     }
+}
+
+/// `y += x`.
+// not inlined: its slices keep their no-alias guarantee
+#[inline(never)]
+fn add(y: &mut [f64], x: &[f64]) {
+    y.iter_mut().zip(x).for_each(|(y, x)| *y += x);
 }
 
 /// `P ← Φ P Φᵀ` for `Φ` the identity but for `K` rows from `o`, given as
@@ -1394,5 +1419,33 @@ mod tests {
                 assert!((dx[r] - g[(6 + r, i)]).abs() < 1e-7);
             }
         }
+    }
+
+    #[test]
+    fn live_rows_are_the_nonzero_runs_split_at_the_consider_bounds() {
+        // rows 1-2, 4-8 and 10 are nonzero (in one column or another)
+        let mut w = [vec![0.0; 11], vec![0.0; 11], vec![0.0; 11]];
+        for (k, i) in [1, 2, 4, 5, 6, 7, 8, 10].into_iter().enumerate() {
+            w[k % 3][i] = 1.0 + i as f64;
+        }
+        let mut live = Vec::new();
+        live_rows(&w[0], &w[1], &w[2], &(5..7), &mut live);
+        let want = [
+            (1..3, false),
+            (4..5, false),
+            (5..7, true),
+            (7..9, false),
+            (10..11, false),
+        ];
+        assert_eq!(live, want);
+        // no consider block; a run reaching the last row
+        live_rows(&w[0], &w[1], &w[2], &(11..11), &mut live);
+        assert_eq!(live, [(1..3, false), (4..9, false), (10..11, false)]);
+        // a consider block covering a whole run and cutting another
+        live_rows(&w[0], &w[1], &w[2], &(0..5), &mut live);
+        assert_eq!(
+            live,
+            [(1..3, true), (4..5, true), (5..9, false), (10..11, false)]
+        );
     }
 }
