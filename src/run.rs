@@ -167,7 +167,10 @@ pub struct Summary {
     pub wall_contacts: usize,
     /// Contact-model evaluations (samples + bisection steps).
     pub evaluations: usize,
-    /// Wall-clock time of the simulation (s); the only non-reproducible field.
+    /// Wall-clock time of the simulation (s). Not in `summary.json`, which
+    /// is reproducible byte for byte: [`write_outputs`] puts it in
+    /// `timing.json`.
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Scores by estimator (scenes with `[imu]` or `[estimators]`): one
     /// seed's [`Metrics`], or with several seeds the mean of each metric
@@ -397,8 +400,9 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     })
 }
 
-/// Write `trajectory.csv`, `events.csv`, `clearance.csv` and `summary.json`
-/// into `dir`.
+/// Write `trajectory.csv`, `events.csv`, `clearance.csv`, `summary.json`
+/// (all reproducible byte for byte) and `timing.json` (the wall-clock
+/// time, `{"wall_time_s": …}`) into `dir`.
 pub fn write_outputs(
     dir: &Path,
     scene: &Scene,
@@ -412,7 +416,10 @@ pub fn write_outputs(
     write(&dir.join("events.csv"), events_csv(run).as_bytes())?;
     write(&dir.join("clearance.csv"), clearance_csv(run).as_bytes())?;
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
-    write(&dir.join("summary.json"), format!("{json}\n").as_bytes())
+    write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    let timing = serde_json::json!({ "wall_time_s": summary.wall_time_s });
+    let json = serde_json::to_string_pretty(&timing).expect("timing serialises");
+    write(&dir.join("timing.json"), format!("{json}\n").as_bytes())
 }
 
 /// One simulated and estimated seed.

@@ -1,6 +1,9 @@
 //! The co-simulation: the paper's numbers, climbing after contact, analytic
 //! vs physics, whole-body vs tip rule, penetration, determinism, bad scenes.
 
+#[path = "common/outputs.rs"]
+mod outputs;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -248,15 +251,7 @@ fn runs_are_byte_identical() {
         let b = std::fs::read(d2.path().join(f)).unwrap();
         assert!(a == b && !a.is_empty(), "{f} differs");
     }
-    let strip = |p: &Path| {
-        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
-        v.as_object_mut().unwrap().remove("wall_time_s");
-        v
-    };
-    assert_eq!(
-        strip(&d1.path().join("summary.json")),
-        strip(&d2.path().join("summary.json"))
-    );
+    outputs::same_summary(d1.path(), d2.path());
     // the CSV has the documented columns
     let traj = std::fs::read_to_string(d1.path().join("trajectory.csv")).unwrap();
     let header = traj.lines().next().unwrap();

@@ -1,6 +1,9 @@
 //! Estimation: synthetic IMUs, the EKF, the ESKF, baselines and metrics,
 //! scored against the truth of the co-simulation.
 
+#[path = "common/outputs.rs"]
+mod outputs;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
@@ -294,13 +297,7 @@ fn estimation_outputs_are_byte_identical_and_have_the_documented_columns() {
         let b = std::fs::read(d2.path().join(f)).unwrap();
         assert!(a == b && !a.is_empty(), "{f} differs");
     }
-    let strip = |p: &Path| {
-        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
-        v.as_object_mut().unwrap().remove("wall_time_s");
-        v
-    };
-    let sum = strip(&d1.path().join("summary.json"));
-    assert_eq!(sum, strip(&d2.path().join("summary.json")));
+    let sum = outputs::same_summary(d1.path(), d2.path());
     for name in ["model_only", "imu_only", "ekf", "eskf"] {
         let m = &sum["estimators"][name];
         for key in [

@@ -192,6 +192,13 @@ fn one_and_two_jobs_give_identical_files() {
         "{timing}"
     );
     assert_eq!(timing.lines().count(), 7);
+    // every finished run has both wall-clock times (s)
+    for row in timing.lines().skip(1) {
+        let c: Vec<&str> = row.split(',').collect();
+        assert_eq!(c[2], "ok", "{row}");
+        let (all, sim): (f64, f64) = (c[3].parse().unwrap(), c[4].parse().unwrap());
+        assert!(0.0 < sim && sim <= all, "{row}");
+    }
 }
 
 #[test]

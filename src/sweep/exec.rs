@@ -108,11 +108,9 @@ pub fn run_one(ctx: &Context<'_>, index: u64) -> Record {
     let status = match result {
         Ok(summary) => {
             let json = serde_json::to_value(&summary).expect("a summary serialises");
-            let (metrics, clock) = rows::flatten(&json);
+            let (metrics, _clock) = rows::flatten(&json);
             cells.extend(metrics);
-            if let Some((_, v)) = clock.into_iter().find(|(k, _)| k == rows::WALL) {
-                timing.insert(rows::SIM_WALL.to_string(), v);
-            }
+            timing.insert(rows::SIM_WALL.to_string(), summary.wall_time_s.to_string());
             "ok"
         }
         Err(e) => {
