@@ -1358,11 +1358,14 @@ mod tests {
     }
 
     #[test]
-    fn covariance_stays_symmetric_positive_definite() {
+    fn covariance_stays_symmetric_positive_definite_over_a_million_steps() {
+        // every block (42 states), every update, a rebase every 100 steps and
+        // the gyro on every other one
         let (m, spec) = setup();
         let mut f = filter(&m, &spec, End::Bottom);
+        assert_eq!(f.layout.n, 42);
         let q = UnitQuaternion::from_scaled_axis(Vector3::new(1e-3, -2e-3, 5e-4));
-        for k in 0..20_000usize {
+        for k in 0..1_000_000usize {
             let t = k as f64 * 0.05;
             let u: Vec<Tendons> = (0..3)
                 .map(|s| {
@@ -1383,7 +1386,7 @@ mod tests {
             f.update_ahrs(0, &q);
             f.update_ahrs(1, &q);
             f.update_zupt(&Vector3::new(0.0, 1e-3, 0.0));
-            if k % 500 == 0 {
+            if k % 1000 == 999 {
                 let p = f.p.clone();
                 assert!((&p - p.transpose()).amax() == 0.0, "step {k}");
                 assert!(p.cholesky().is_some(), "step {k}: not positive definite");
