@@ -1,6 +1,7 @@
 //! Block-tridiagonal normal equations and their O(N) Cholesky factor.
 //!
-//! With the variables ordered by sample (block size `d`, 12 or 18), the
+//! With the variables ordered by sample (block size `d`: 12 + 6 with bias
+//! variables + 3 per walking section; fixed-size kernels for 12 to 27), the
 //! Gauss–Newton information matrix is
 //!
 //! ```text
@@ -119,9 +120,14 @@ impl BlockSystem {
         out.d = self.d;
         out.linv.resize(len, 0.0);
         out.u.resize(len, 0.0);
+        // the layouts' sizes (12 + 6 with biases + 3 per walking section)
         match self.d {
             12 => self.factor_fixed::<12>(lambda, out),
+            15 => self.factor_fixed::<15>(lambda, out),
             18 => self.factor_fixed::<18>(lambda, out),
+            21 => self.factor_fixed::<21>(lambda, out),
+            24 => self.factor_fixed::<24>(lambda, out),
+            27 => self.factor_fixed::<27>(lambda, out),
             _ => self.factor_slices(lambda, out),
         }
     }
@@ -249,7 +255,11 @@ impl BlockCholesky {
     pub fn solve_in_place(&self, b: &mut [f64]) {
         match self.d {
             12 => self.solve_fixed::<12>(b),
+            15 => self.solve_fixed::<15>(b),
             18 => self.solve_fixed::<18>(b),
+            21 => self.solve_fixed::<21>(b),
+            24 => self.solve_fixed::<24>(b),
+            27 => self.solve_fixed::<27>(b),
             _ => self.solve_slices(b),
         }
     }
@@ -588,7 +598,7 @@ mod tests {
 
     #[test]
     fn fixed_size_and_slice_kernels_agree() {
-        for d in [12, 18] {
+        for d in [12, 15, 18, 21, 24, 27] {
             let s = random_system(6, d, 40 + d as u64);
             let mut fast = BlockCholesky::empty();
             s.factor_into(0.1, &mut fast).unwrap();

@@ -165,7 +165,11 @@ impl Marginals {
     pub fn from_factor(layout: Layout, f: &BlockCholesky) -> Self {
         let blocks = match f.d {
             12 => recursion_fixed::<12>(f),
+            15 => recursion_fixed::<15>(f),
             18 => recursion_fixed::<18>(f),
+            21 => recursion_fixed::<21>(f),
+            24 => recursion_fixed::<24>(f),
+            27 => recursion_fixed::<27>(f),
             _ => recursion_slices(f),
         };
         Marginals {
@@ -235,7 +239,7 @@ mod tests {
     #[test]
     fn fixed_and_slice_recursions_agree() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for d in [12, 18] {
+        for d in [12, 15, 18, 21, 24, 27] {
             let n = 5;
             let mut s = BlockSystem::zeros(n, d);
             for v in s.diag.iter_mut().chain(s.upper.iter_mut()) {
@@ -250,11 +254,8 @@ mod tests {
                 }
             }
             let f = s.factor(0.0).unwrap();
-            let a = if d == 12 {
-                recursion_fixed::<12>(&f)
-            } else {
-                recursion_fixed::<18>(&f)
-            };
+            // the dispatch of from_factor (the fixed kernels for these sizes)
+            let a = Marginals::from_factor(Layout::POSES, &f).blocks;
             let b = recursion_slices(&f);
             assert!(
                 a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12),
