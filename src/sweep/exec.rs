@@ -108,8 +108,7 @@ pub fn run_one(ctx: &Context<'_>, index: u64) -> Record {
     let status = match result {
         Ok(summary) => {
             let json = serde_json::to_value(&summary).expect("a summary serialises");
-            let (metrics, _clock) = rows::flatten(&json);
-            cells.extend(metrics);
+            cells.extend(rows::flatten(&json));
             timing.insert(rows::SIM_WALL.to_string(), summary.wall_time_s.to_string());
             "ok"
         }

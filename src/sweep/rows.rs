@@ -82,9 +82,10 @@ pub type Cells = Vec<(String, String)>;
 /// nested objects as dotted keys, `null` (a non-finite number) as an empty
 /// cell; strings and arrays are skipped (except arrays of objects with a
 /// `name`, read as an object keyed by name), and so is the top-level `seed`
-/// (a column of its own). Wall-clock fields go to the second list.
-pub fn flatten(summary: &serde_json::Value) -> (Cells, Cells) {
-    fn walk(prefix: &str, v: &serde_json::Value, metrics: &mut Cells, clock: &mut Cells) {
+/// (a column of its own), and so are wall-clock fields ([`is_wall_clock`]:
+/// none is in a summary today; the timing file has the run's times).
+pub fn flatten(summary: &serde_json::Value) -> Cells {
+    fn walk(prefix: &str, v: &serde_json::Value, metrics: &mut Cells) {
         let cell = match v {
             serde_json::Value::Object(m) => {
                 for (k, x) in m {
@@ -96,7 +97,7 @@ pub fn flatten(summary: &serde_json::Value) -> (Cells, Cells) {
                     if key == SEED {
                         continue;
                     }
-                    walk(&key, x, metrics, clock);
+                    walk(&key, x, metrics);
                 }
                 return;
             }
@@ -113,23 +114,20 @@ pub fn flatten(summary: &serde_json::Value) -> (Cells, Cells) {
                         } else {
                             format!("{prefix}.{name}")
                         };
-                        walk(&key, x, metrics, clock);
+                        walk(&key, x, metrics);
                     }
                 }
                 return;
             }
             serde_json::Value::String(_) => return,
         };
-        if is_wall_clock(prefix) {
-            clock.push((prefix.to_string(), cell));
-        } else {
+        if !is_wall_clock(prefix) {
             metrics.push((prefix.to_string(), cell));
         }
     }
     let mut metrics = Vec::new();
-    let mut clock = Vec::new();
-    walk("", summary, &mut metrics, &mut clock);
-    (metrics, clock)
+    walk("", summary, &mut metrics);
+    metrics
 }
 
 /// An error message on one line (line breaks of multi-line errors become
@@ -470,7 +468,7 @@ mod tests {
             "estimators": {"ekf": {"rmse_position": 0.001, "wall_time_s": 0.2}},
             "filters": [{"name": "a", "nees_in_bounds": 0.95}, {"x": 1}]
         });
-        let (m, c) = flatten(&v);
+        let m = flatten(&v);
         let m: BTreeMap<String, String> = m.into_iter().collect();
         let want: BTreeMap<String, String> = [
             ("climbed", "0.5"),
@@ -484,7 +482,6 @@ mod tests {
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
         assert_eq!(m, want);
-        assert_eq!(c.len(), 2);
         assert_eq!(
             one_line("a: 1 problem(s):\n  b: c\n  d"),
             "a: 1 problem(s): b: c; d"

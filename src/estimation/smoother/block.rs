@@ -49,6 +49,43 @@ pub struct BlockSystem {
     pub rhs: Vec<f64>,
 }
 
+/// `match` a block size `d` onto the fixed-size kernels: every size a
+/// [`super::variables::Layout`] can have (12, + 6 with bias variables, + 3
+/// per walking section, at most 3 of them), with the const `$D` bound to
+/// `d` in `$fixed`; any other size runs `$slow`.
+macro_rules! by_block_size {
+    ($d:expr, $D:ident => $fixed:expr, _ => $slow:expr) => {
+        match $d {
+            12 => {
+                const $D: usize = 12;
+                $fixed
+            }
+            15 => {
+                const $D: usize = 15;
+                $fixed
+            }
+            18 => {
+                const $D: usize = 18;
+                $fixed
+            }
+            21 => {
+                const $D: usize = 21;
+                $fixed
+            }
+            24 => {
+                const $D: usize = 24;
+                $fixed
+            }
+            27 => {
+                const $D: usize = 27;
+                $fixed
+            }
+            _ => $slow,
+        }
+    };
+}
+pub(crate) use by_block_size;
+
 impl BlockSystem {
     /// A zero system of `n` blocks of size `d`.
     pub fn zeros(n: usize, d: usize) -> Self {
@@ -120,16 +157,8 @@ impl BlockSystem {
         out.d = self.d;
         out.linv.resize(len, 0.0);
         out.u.resize(len, 0.0);
-        // the layouts' sizes (12 + 6 with biases + 3 per walking section)
-        match self.d {
-            12 => self.factor_fixed::<12>(lambda, out),
-            15 => self.factor_fixed::<15>(lambda, out),
-            18 => self.factor_fixed::<18>(lambda, out),
-            21 => self.factor_fixed::<21>(lambda, out),
-            24 => self.factor_fixed::<24>(lambda, out),
-            27 => self.factor_fixed::<27>(lambda, out),
-            _ => self.factor_slices(lambda, out),
-        }
+        by_block_size!(self.d, D => self.factor_fixed::<D>(lambda, out),
+            _ => self.factor_slices(lambda, out))
     }
 
     /// The block recursion with fixed-size kernels (the layouts' sizes).
@@ -253,15 +282,7 @@ impl BlockCholesky {
 
     /// Solve `H x = b` in place (`b` has `N d` entries).
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        match self.d {
-            12 => self.solve_fixed::<12>(b),
-            15 => self.solve_fixed::<15>(b),
-            18 => self.solve_fixed::<18>(b),
-            21 => self.solve_fixed::<21>(b),
-            24 => self.solve_fixed::<24>(b),
-            27 => self.solve_fixed::<27>(b),
-            _ => self.solve_slices(b),
-        }
+        by_block_size!(self.d, D => self.solve_fixed::<D>(b), _ => self.solve_slices(b))
     }
 
     fn solve_fixed<const D: usize>(&self, b: &mut [f64]) {
@@ -598,7 +619,8 @@ mod tests {
 
     #[test]
     fn fixed_size_and_slice_kernels_agree() {
-        for d in [12, 15, 18, 21, 24, 27] {
+        // every layout's size (12 to 27 in steps of 3)
+        for d in (12..=27).step_by(3) {
             let s = random_system(6, d, 40 + d as u64);
             let mut fast = BlockCholesky::empty();
             s.factor_into(0.1, &mut fast).unwrap();

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6};
 
-use super::block::{BlockCholesky, dot, fixed};
+use super::block::{BlockCholesky, by_block_size, dot, fixed};
 use super::variables::Layout;
 
 /// Marginal covariances of every sample's block.
@@ -163,15 +163,7 @@ fn recursion_fixed<const D: usize>(f: &BlockCholesky) -> Vec<f64> {
 impl Marginals {
     /// Run the backward recursion on a factor of the information matrix.
     pub fn from_factor(layout: Layout, f: &BlockCholesky) -> Self {
-        let blocks = match f.d {
-            12 => recursion_fixed::<12>(f),
-            15 => recursion_fixed::<15>(f),
-            18 => recursion_fixed::<18>(f),
-            21 => recursion_fixed::<21>(f),
-            24 => recursion_fixed::<24>(f),
-            27 => recursion_fixed::<27>(f),
-            _ => recursion_slices(f),
-        };
+        let blocks = by_block_size!(f.d, D => recursion_fixed::<D>(f), _ => recursion_slices(f));
         Marginals {
             layout,
             n: f.n,
@@ -239,7 +231,8 @@ mod tests {
     #[test]
     fn fixed_and_slice_recursions_agree() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for d in [12, 15, 18, 21, 24, 27] {
+        // every layout's size (12 to 27 in steps of 3)
+        for d in (12..=27).step_by(3) {
             let n = 5;
             let mut s = BlockSystem::zeros(n, d);
             for v in s.diag.iter_mut().chain(s.upper.iter_mut()) {
