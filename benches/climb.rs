@@ -17,9 +17,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::run;
-use kresling::scene::Scene;
 
 fn scene() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/climb-straight.toml");

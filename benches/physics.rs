@@ -18,7 +18,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use kresling::contact::physics::{
     Capsule, ClearanceMode, LinkContact, PhysicsContact, PhysicsOptions,
 };
-use kresling::pipe::Pipe;
+use kresling::geometry::pipe::Pipe;
 use nalgebra::{Point3, Vector3};
 
 const LINKS: usize = 30;

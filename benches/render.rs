@@ -18,8 +18,8 @@ fn run_dir() -> PathBuf {
         return PathBuf::from(d);
     }
     let dir = std::env::temp_dir().join(format!("kresling-bench-render-{}", std::process::id()));
-    let scene =
-        kresling::scene::Scene::load(Path::new("scenes/climb-straight.toml")).expect("scene");
+    let scene = kresling::config::scene::Scene::load(Path::new("scenes/climb-straight.toml"))
+        .expect("scene");
     let (r, s) = kresling::run::simulate(&scene, scene.contact.model, |_, _| {}).expect("simulate");
     kresling::run::write_outputs(&dir, &scene, &r, &s).expect("outputs");
     render::write_inputs(&dir, &scene).expect("inputs");

@@ -10,11 +10,11 @@
 use std::path::Path;
 use std::time::Instant;
 
+use kresling::config::scene::Scene;
 use kresling::contact::physics::PhysicsContact;
 use kresling::contact::{Capsule, ContactError, ContactModel, LinkContact, ModelKind};
+use kresling::locomotion::sim;
 use kresling::run;
-use kresling::scene::Scene;
-use kresling::sim;
 
 struct Probe {
     pc: PhysicsContact,

@@ -1,7 +1,7 @@
 //! Write the wall mesh of a straight 2-inch pipe to `models/pipes/straight-2in.obj`
 //! (the shipped example of a mesh pipe): `cargo run --release --example write_pipe_obj`.
 
-use kresling::pipe::Pipe;
+use kresling::geometry::pipe::Pipe;
 use nalgebra::{Point3, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

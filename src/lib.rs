@@ -1,12 +1,15 @@
 //! # kresling
 //!
 //! A simulator for tendon-driven Kresling-origami continuum robots that
-//! climb inside pipes. The data flow is the module order:
+//! climb inside pipes. The folders are the stages of the data flow:
 //!
-//! scene → [`model`] → [`gait`] and [`kinematics`] → [`body`] →
-//! [`contact`] (analytic | physics) → [`sim`] → [`sensors`] →
-//! [`estimation`] → outputs → [`render`]; [`sweep`] runs many seeded,
-//! varied simulations of a scene.
+//! [`config`] (scene, model, `[render]`) → [`kinematics`] (PCC arcs, SE(3)
+//! chain) → [`locomotion`] (gait, body, the co-simulation loop) →
+//! [`contact`] (analytic | physics) → [`sensors`] (IMUs) → [`estimation`]
+//! (filters, smoothers, scores) → [`output`] (summary, CSV files) →
+//! [`render`] (PNG, GIF, report). [`geometry`] holds the pipe and the
+//! Lie-group helpers the stages share; [`run`] runs one scene through the
+//! stages; [`sweep`] runs many seeded, varied simulations of a scene.
 //!
 //! ## Conventions
 //! * SI units everywhere: metres, radians, seconds.
@@ -17,22 +20,17 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod body;
+pub mod config;
 pub mod contact;
 pub mod estimation;
-pub mod gait;
-pub mod input;
+pub mod geometry;
 pub mod kinematics;
-pub mod lie;
-pub mod model;
+pub mod locomotion;
 pub mod output;
-pub mod pipe;
 pub mod render;
 pub mod run;
-pub mod scene;
 pub mod sensors;
-pub mod sim;
 pub mod sweep;
 
-pub use input::{InputError, Problem};
-pub use model::{RobotModel, SectionModel};
+pub use config::input::{InputError, Problem};
+pub use config::model::{RobotModel, SectionModel};

@@ -7,10 +7,10 @@ mod outputs;
 use std::path::Path;
 use std::process::Command;
 
+use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
+use kresling::locomotion::sim::EventKind;
 use kresling::run;
-use kresling::scene::Scene;
-use kresling::sim::EventKind;
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"))
@@ -94,7 +94,7 @@ fn climb_straight_gains_height_every_stride() {
     );
 }
 
-fn switches(r: &kresling::sim::Run) -> Vec<usize> {
+fn switches(r: &kresling::locomotion::sim::Run) -> Vec<usize> {
     r.events
         .iter()
         .filter(|e| e.kind == EventKind::Switch)
@@ -457,10 +457,10 @@ fn steering_leaves_straight_pipes_alone() {
     let s = scene("climb-straight");
     let geom = s.pipe.as_ref().unwrap().geometry.as_ref().unwrap();
     let target = &s.gait.cycles[0].tendons;
-    let steered = kresling::sim::steer_target(
+    let steered = kresling::locomotion::sim::steer_target(
         &s.model,
         geom,
-        kresling::gait::End::Bottom,
+        kresling::locomotion::gait::End::Bottom,
         &s.initial,
         target,
     );
@@ -469,7 +469,13 @@ fn steering_leaves_straight_pipes_alone() {
     let e = scene("climb-elbow");
     let bent = e.pipe.as_ref().unwrap().geometry.as_ref().unwrap();
     let up = nalgebra::Isometry3::translation(0.0, 0.0, 0.3);
-    let st = kresling::sim::steer_target(&e.model, bent, kresling::gait::End::Bottom, &up, target);
+    let st = kresling::locomotion::sim::steer_target(
+        &e.model,
+        bent,
+        kresling::locomotion::gait::End::Bottom,
+        &up,
+        target,
+    );
     assert!(
         st.iter()
             .zip(target)

@@ -8,11 +8,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
+use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::estimation::config::EstimatorsSpec;
-use kresling::estimation::pipeline::{self, Evaluation};
+use kresling::estimation::runner::{self, Evaluation};
 use kresling::run;
-use kresling::scene::Scene;
 use kresling::sensors::imu::{self, ImuKind, ImuModel, Reading};
 use nalgebra::{Isometry3, Vector3};
 
@@ -20,13 +20,13 @@ fn scene(name: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn simulate(s: &Scene) -> kresling::sim::Run {
+fn simulate(s: &Scene) -> kresling::locomotion::sim::Run {
     run::simulate(s, ModelKind::Analytic, |_, _| {}).unwrap().0
 }
 
-fn evaluate(s: &Scene) -> (kresling::sim::Run, Evaluation) {
+fn evaluate(s: &Scene) -> (kresling::locomotion::sim::Run, Evaluation) {
     let (r, _) = run::simulate(s, ModelKind::Analytic, |_, _| {}).unwrap();
-    let e = pipeline::evaluate_scene(s, &r).expect("the scene estimates");
+    let e = runner::evaluate_scene(s, &r).expect("the scene estimates");
     (r, e)
 }
 
@@ -146,7 +146,7 @@ fn lost_and_nan_imu_samples_are_skipped_and_counted() {
     let s = scene("estimate-climb");
     let r = simulate(&s);
     let default = EstimatorsSpec::default();
-    let setup = pipeline::scene_setup(&s, &default).unwrap();
+    let setup = runner::scene_setup(&s, &default).unwrap();
     let spec = s.imu.as_ref().unwrap();
     let clean = imu::simulate(&r.samples, spec, s.gait.sample_period, s.seed);
     let mut data = clean.clone();
@@ -157,8 +157,8 @@ fn lost_and_nan_imu_samples_are_skipped_and_counted() {
     data.bottom[100] = Reading::LOST;
     assert_eq!(data.lost(), 1);
     data.bottom.truncate(n - 5); // the last five never arrived
-    let e = pipeline::evaluate(&setup, &r, Some(data));
-    let c = pipeline::evaluate(&setup, &r, Some(clean));
+    let e = runner::evaluate(&setup, &r, Some(data));
+    let c = runner::evaluate(&setup, &r, Some(clean));
     for t in &e.tracks {
         for (k, est) in t.top.iter().chain(&t.bottom).enumerate() {
             let v = est.pose.to_homogeneous();
@@ -226,7 +226,7 @@ fn ideal_raw_imus_read_gravity_and_the_body_rate() {
         // the bottom disk is still while it is anchored (and its neighbours too)
         if r.samples[k - 1..=k + 1]
             .iter()
-            .all(|x| x.anchored == kresling::gait::End::Bottom)
+            .all(|x| x.anchored == kresling::locomotion::gait::End::Bottom)
             && r.samples[k - 1].bottom == r.samples[k + 1].bottom
         {
             let gy = Vector3::from(d.bottom[k].gyro);
@@ -240,10 +240,10 @@ fn ideal_raw_imus_read_gravity_and_the_body_rate() {
     // the top gyro integrates to the top IMU's rotation over the whole run
     let mut q = (r.samples[0].top * spec.top).rotation;
     for k in 1..r.samples.len() {
-        q *= kresling::lie::exp_so3(&(Vector3::from(d.top[k].gyro) * dt));
+        q *= kresling::geometry::lie::exp_so3(&(Vector3::from(d.top[k].gyro) * dt));
     }
     let last = (r.samples.last().unwrap().top * spec.top).rotation;
-    assert!(kresling::lie::angle_between(&q, &last) < 1e-9);
+    assert!(kresling::geometry::lie::angle_between(&q, &last) < 1e-9);
 }
 
 #[test]
@@ -260,7 +260,9 @@ fn the_ahrs_heading_drifts_more_than_its_tilt() {
             (&d.bottom[last], r.samples[last].bottom),
             (&d.top[last], r.samples[last].top),
         ] {
-            let e = kresling::lie::log_so3(&(q.orientation().unwrap() * truth.rotation.inverse()));
+            let e = kresling::geometry::lie::log_so3(
+                &(q.orientation().unwrap() * truth.rotation.inverse()),
+            );
             tilt += (e.x * e.x + e.y * e.y) / 2.0;
             yaw += e.z * e.z;
             mean += e;
@@ -385,7 +387,7 @@ fn without_an_imu_the_estimators_that_need_one_are_skipped() {
     assert!(m["eskf"].nees_in_bounds.is_some());
     // and a scene with neither section estimates nothing
     assert!(
-        pipeline::evaluate_scene(
+        runner::evaluate_scene(
             &scene("climb-straight"),
             &simulate(&scene("climb-straight"))
         )

@@ -233,7 +233,7 @@ fn toml_value() -> impl Strategy<Value = toml::Value> {
 proptest! {
     #[test]
     fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
-        let table = kresling::input::parse_toml(Path::new("fuzz.toml"), &bytes);
+        let table = kresling::config::input::parse_toml(Path::new("fuzz.toml"), &bytes);
         if let Ok(t) = table {
             let _ = RobotModel::from_table(Path::new("fuzz.toml"), &t);
         }

@@ -10,9 +10,9 @@ use kresling::estimation::smoother::{
     FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values, build_graph,
     export,
 };
-use kresling::gait::End;
-use kresling::lie::{angle_between, exp_so3, local};
-use kresling::pipe::Pipe;
+use kresling::geometry::lie::{angle_between, exp_so3, local};
+use kresling::geometry::pipe::Pipe;
+use kresling::locomotion::gait::End;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Point3, Vector3, Vector6};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;

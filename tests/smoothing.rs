@@ -5,15 +5,15 @@
 use std::path::Path;
 use std::process::Command;
 
+use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::estimation::config::EstimatorsSpec;
 use kresling::estimation::consider::{self, Consider, Sources};
 use kresling::estimation::model::calibrated;
-use kresling::estimation::smoothing::Problem;
+use kresling::estimation::runner::smoothers::Problem;
 use kresling::estimation::track::Inputs;
-use kresling::lie;
+use kresling::geometry::lie;
 use kresling::run;
-use kresling::scene::Scene;
 use kresling::sensors::imu::{self, AhrsSpec, ImuData};
 use nalgebra::{Matrix6, Vector3};
 
@@ -221,14 +221,14 @@ fn fixed_lag_consider_covariance_matches_the_batch_at_the_last_sample() {
         pipe: None,
         spec: &spec,
     };
-    let batch = kresling::estimation::smoothing::batch(&p).unwrap();
+    let batch = kresling::estimation::runner::smoothers::batch(&p).unwrap();
     let n = batch.top.len();
     let last = batch.top[n - 1].cov.unwrap();
     for window in [n + 5, 12] {
         let mut spec = spec.clone();
         spec.smoother.window = window;
-        let lag =
-            kresling::estimation::smoothing::fixed_lag(&Problem { spec: &spec, ..p }).unwrap();
+        let lag = kresling::estimation::runner::smoothers::fixed_lag(&Problem { spec: &spec, ..p })
+            .unwrap();
         let got = lag.top[n - 1].cov.unwrap();
         let tol = if window > n { 1e-6 } else { 2e-2 };
         assert!(
@@ -240,7 +240,8 @@ fn fixed_lag_consider_covariance_matches_the_batch_at_the_last_sample() {
         plain.smoother.consider = false;
         plain.eskf.calibration = None;
         let bare =
-            kresling::estimation::smoothing::fixed_lag(&Problem { spec: &plain, ..p }).unwrap();
+            kresling::estimation::runner::smoothers::fixed_lag(&Problem { spec: &plain, ..p })
+                .unwrap();
         assert!(bare.top[n - 1].cov.unwrap().trace() < 0.5 * got.trace());
     }
 }

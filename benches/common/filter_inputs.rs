@@ -10,7 +10,7 @@ use kresling::RobotModel;
 use kresling::estimation::config::{EkfConfig, EskfConfig, Prediction};
 use kresling::estimation::ekf::Ekf;
 use kresling::estimation::eskf::{Assumptions, Eskf};
-use kresling::gait::End;
+use kresling::locomotion::gait::End;
 use kresling::sensors::imu::{ImuKind, ImuModel, ImuSpec};
 use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 

@@ -14,7 +14,7 @@
 use nalgebra::Point3;
 
 use super::{Capsule, ContactError, ContactModel, LinkContact, ModelKind};
-use crate::pipe::Pipe;
+use crate::geometry::pipe::Pipe;
 
 /// Exact distance-from-centreline contact.
 #[derive(Debug, Clone)]
@@ -32,7 +32,7 @@ impl AnalyticContact {
             .centreline
             .segments()
             .iter()
-            .any(|s| matches!(s, crate::pipe::Segment::Bend { .. }));
+            .any(|s| matches!(s, crate::geometry::pipe::Segment::Bend { .. }));
         Self { pipe, bent }
     }
 

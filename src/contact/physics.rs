@@ -40,7 +40,7 @@
 //!   minimum is then the exact segment–face distance minus the capsule radius, so the minimum over
 //!   the manifolds is the exact link–mesh distance. [`WallSides::OneSided`] adds
 //!   `TriMeshFlags::FIX_INTERNAL_EDGES` (pseudo-normal cones); it then requires the triangle
-//!   normals to face the links (as [`crate::pipe::Pipe::wall_mesh`] builds them) — contacts from
+//!   normals to face the links (as [`crate::geometry::pipe::Pipe::wall_mesh`] builds them) — contacts from
 //!   behind are discarded.
 //!
 //! # Performance
@@ -136,7 +136,7 @@ use rapier3d_f64::parry::shape::{
 use rapier3d_f64::pipeline::CollisionPipeline;
 use thiserror::Error;
 
-use crate::pipe::{Pipe, PipeError, TriMesh};
+use crate::geometry::pipe::{Pipe, PipeError, TriMesh};
 
 /// A link of the robot body for contact: a capsule around the world-frame segment a→b.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -2040,7 +2040,7 @@ impl PhysicsContact {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipe::Pipe;
+    use crate::geometry::pipe::Pipe;
     use std::f64::consts::PI;
 
     const R: f64 = 0.04;
@@ -2415,7 +2415,7 @@ mod tests {
             Point3::new(0.01, -0.02, 0.0),
             Vector3::z(),
             Vector3::x(),
-            crate::pipe::ElbowSpec {
+            crate::geometry::pipe::ElbowSpec {
                 run_in: 0.2,
                 bend_radius: 0.1,
                 angle: PI / 2.0,

@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, UnitQuaternion};
 
 use super::model::relative;
 use super::track::{Estimate, Inputs, Track};
-use crate::model::SectionModel;
+use crate::config::model::SectionModel;
 use crate::sensors::imu::{ImuData, ImuSpec};
 
 fn est(pose: Isometry3<f64>) -> Estimate {

@@ -45,7 +45,7 @@
 //! orientation output, `eskf` runs on whatever the IMU gives (on the model
 //! alone without an IMU).
 
-use crate::input::Table;
+use crate::config::input::Table;
 
 /// An estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -133,7 +133,7 @@ pub struct EskfConfig {
 
 /// Options of the factor-graph smoothers (`[estimators.smoother]`), mapped
 /// onto [`SmootherConfig`](super::smoother::SmootherConfig) by
-/// [`super::smoothing::config`].
+/// [`super::runner::smoothers::config`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SmootherSpec {
     /// σ of each IMU orientation factor (rad). `None`: from the IMU model:
@@ -249,7 +249,7 @@ fn bool_field(t: &Table<'_>, key: &'static str, default: bool) -> bool {
         None => default,
         Some(toml::Value::Boolean(b)) => *b,
         Some(v) => {
-            t.problem(key, crate::input::show(v), "must be true or false");
+            t.problem(key, crate::config::input::show(v), "must be true or false");
             default
         }
     }
@@ -271,12 +271,12 @@ pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
                         Some(k) if !run.contains(k) => run.push(*k),
                         Some(_) => t.problems().push(
                             format!("{}[{i}]", t.path("run")),
-                            crate::input::show(item),
+                            crate::config::input::show(item),
                             "listed twice",
                         ),
                         None => t.problems().push(
                             format!("{}[{i}]", t.path("run")),
-                            crate::input::show(item),
+                            crate::config::input::show(item),
                             format!("must be one of {}", names.join(", ")),
                         ),
                     }
@@ -286,7 +286,7 @@ pub fn read(t: &Table<'_>) -> Option<EstimatorsSpec> {
             }
             other => t.problem(
                 "run",
-                crate::input::show(other),
+                crate::config::input::show(other),
                 format!("must be a list of estimator names ({})", names.join(", ")),
             ),
         }

@@ -32,7 +32,7 @@
 //!
 //! The walks' within-segment deviation from the linear interpolation (a
 //! Brownian bridge, mean variance `walk² T_j / 6`) is left to the white
-//! noise ([`super::smoothing::config`]).
+//! noise ([`super::runner::smoothers::config`]).
 
 use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
 
@@ -42,9 +42,9 @@ use super::smoother::{
     block::BlockSystem,
 };
 use super::track::Inputs;
-use crate::gait::End;
-use crate::model::RobotModel;
-use crate::pipe::Pipe;
+use crate::config::model::RobotModel;
+use crate::geometry::pipe::Pipe;
+use crate::locomotion::gait::End;
 use crate::sensors::imu::AhrsSpec;
 
 /// The consider parameters' prior σ.

@@ -37,10 +37,10 @@ use super::config::EkfConfig;
 pub use super::config::Prediction;
 use super::model::{Frames, TangentJac, gram, relative_jacobians, relative_tendon_jacobian};
 use super::track::{Estimate, Inputs, Track};
-use crate::gait::End;
+use crate::config::model::SectionModel;
+use crate::geometry::lie;
 use crate::kinematics::Tendons;
-use crate::lie;
-use crate::model::SectionModel;
+use crate::locomotion::gait::End;
 use crate::sensors::imu::{ImuData, ImuSpec};
 
 /// Pose of an Euler state `[x, y, z, roll, pitch, yaw]`.

@@ -63,10 +63,10 @@ use nalgebra::{
 use super::config::EskfConfig;
 use super::model::{Calib, Frames, TangentJac, calibrated, gram, jacobians_into};
 use super::track::{Estimate, Inputs, Track};
-use crate::gait::End;
+use crate::config::model::SectionModel;
+use crate::geometry::lie;
 use crate::kinematics::Tendons;
-use crate::lie;
-use crate::model::SectionModel;
+use crate::locomotion::gait::End;
 use crate::sensors::imu::{BIAS_TIME, ImuData, ImuSpec};
 
 /// Where each block of the error state lives.

@@ -2,7 +2,7 @@
 //!
 //! Per sample: position error `|p̂ − p|` (m), orientation error the
 //! geodesic angle `|Log(R̂ᵀR)|`, and with a covariance the 6-dof NEES
-//! `ξᵀ P⁻¹ ξ` with `ξ = local(est, truth)` ([`crate::lie::local`]: the
+//! `ξᵀ P⁻¹ ξ` with `ξ = local(est, truth)` ([`crate::geometry::lie::local`]: the
 //! right perturbation that carries the estimate to the truth, the tangent
 //! the covariances are in). A consistent estimator has NEES ~ χ²₆: mean 6,
 //! and 95 % of samples inside the two-sided bounds
@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Vector6};
 use serde::Serialize;
 
 use super::track::{Estimate, Track};
-use crate::lie;
+use crate::geometry::lie;
 
 /// Lower two-sided 95 % bound of χ² with 6 degrees of freedom.
 pub const CHI2_6_LO: f64 = 1.237_344;

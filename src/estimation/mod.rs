@@ -12,7 +12,8 @@
 //!   [`baseline`]: model-only and IMU-only.
 //! * [`smoother`]: the factor-graph smoother (batch Levenberg–Marquardt on
 //!   SE(3), marginal covariances, fixed-lag online mode, GTSAM-compatible
-//!   JSON export); [`smoothing`] runs it (batch and fixed-lag) on a run.
+//!   JSON export); [`runner`] runs every estimator a scene asks for on a simulated run
+//!   and scores them; [`runner::smoothers`] runs the smoothers (batch and fixed-lag).
 
 pub mod baseline;
 pub mod config;
@@ -21,7 +22,6 @@ pub mod ekf;
 pub mod eskf;
 pub mod metrics;
 pub mod model;
-pub mod pipeline;
+pub mod runner;
 pub mod smoother;
-pub mod smoothing;
 pub mod track;

@@ -2,8 +2,8 @@
 //!
 //! The estimators track `X`, the pose of the free disk in the anchored
 //! disk's frame: `g(u) = FK(u)` with the bottom anchored, `g(u) = FK(u)⁻¹`
-//! with the top anchored ([`crate::gait`]). Jacobians are body-frame (right
-//! perturbations `X ⊕ ξ`, tangent `ξ = [φ; ρ]`, [`crate::lie`]):
+//! with the top anchored ([`crate::locomotion::gait`]). Jacobians are body-frame (right
+//! perturbations `X ⊕ ξ`, tangent `ξ = [φ; ρ]`, [`crate::geometry::lie`]):
 //!
 //! * tendons: `J = [R_tipᵀ J_ω; R_tipᵀ J_v]` from
 //!   [`kinematics::tip_jacobian`] (bottom anchored), and
@@ -18,10 +18,10 @@
 
 use nalgebra::{Dyn, Isometry3, Matrix3, OMatrix, U6, Vector3};
 
-use crate::gait::End;
+use crate::config::model::SectionModel;
+use crate::geometry::lie;
 use crate::kinematics::{self, Tendons};
-use crate::lie;
-use crate::model::SectionModel;
+use crate::locomotion::gait::End;
 
 /// A 6 × k body-frame Jacobian (rows `[φ; ρ]`).
 pub type TangentJac = OMatrix<f64, U6, Dyn>;

@@ -2,9 +2,9 @@
 
 use nalgebra::{Isometry3, Matrix6};
 
-use crate::gait::End;
 use crate::kinematics::Tendons;
-use crate::sim::Run;
+use crate::locomotion::gait::End;
+use crate::locomotion::sim::Run;
 
 /// One step of the gait as the robot knows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,7 +46,7 @@ impl Inputs {
 
 /// A world-pose estimate of one disk, with its covariance if the
 /// estimator has one: 6 × 6 in the tangent `[φ; ρ]` of a right
-/// perturbation, `truth ≈ pose ⊕ ξ` ([`crate::lie::retract`]).
+/// perturbation, `truth ≈ pose ⊕ ξ` ([`crate::geometry::lie::retract`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
     /// Estimated world pose.

@@ -10,7 +10,7 @@ use nalgebra::{Dyn, Isometry3, Matrix3, OMatrix, Point3, Translation3, U6, Vecto
 
 use super::arc::{Arc, Tendons};
 use super::series::ArcCoeffs;
-use crate::model::SectionModel;
+use crate::config::model::SectionModel;
 
 /// A 6 × 3N tip Jacobian.
 pub type Jacobian = OMatrix<f64, U6, Dyn>;

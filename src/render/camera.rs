@@ -4,7 +4,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::spec::{Projection, RenderSpec};
+use crate::config::render::{Projection, RenderSpec};
 
 /// A camera with its viewport (pixels, y down).
 #[derive(Debug, Clone, PartialEq)]
@@ -71,7 +71,7 @@ impl Camera {
         let fwd = -axis.normalize();
         let mut up = hint - fwd * hint.dot(&fwd);
         if up.norm() < 1e-6 {
-            up = crate::pipe::default_normal(&fwd);
+            up = crate::geometry::pipe::default_normal(&fwd);
         }
         let up = up.normalize();
         let right = fwd.cross(&up).normalize();

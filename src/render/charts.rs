@@ -12,7 +12,7 @@ use super::scene3d::{
     C_BOTTOM, C_BOTTOM_ANCHORED, C_EST, C_TOP, C_TOP_ANCHORED, TITLE_BAND, estimator_names,
 };
 use super::{Pic, RenderError};
-use crate::gait::End;
+use crate::locomotion::gait::End;
 
 type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use super::RenderError;
-use crate::gait::End;
+use crate::config::scene::Scene;
 use crate::kinematics::Tendons;
-use crate::scene::Scene;
+use crate::locomotion::gait::End;
 
 /// One row of `trajectory.csv`.
 #[derive(Debug, Clone, PartialEq)]

@@ -83,7 +83,7 @@ pub struct Drawing {
 
 /// Unit vectors perpendicular to `t` and each other.
 pub fn perp(t: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let n = crate::pipe::default_normal(t);
+    let n = crate::geometry::pipe::default_normal(t);
     let b = t.cross(&n).normalize();
     (n, b)
 }

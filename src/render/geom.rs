@@ -1,15 +1,15 @@
 //! The robot's drawable shape at a recorded sample, rebuilt from the
-//! sample's tendon lengths and disk poses the way [`crate::gait::shape`]
+//! sample's tendon lengths and disk poses the way [`crate::locomotion::gait::shape`]
 //! builds it for contact.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use super::data::TrajRow;
-use crate::gait::{End, Profile};
+use crate::config::model::RobotModel;
 use crate::kinematics;
-use crate::model::RobotModel;
+use crate::locomotion::gait::{End, Profile};
 
-/// How the chain's local frame maps to the world (see [`crate::gait::shape`]).
+/// How the chain's local frame maps to the world (see [`crate::locomotion::gait::shape`]).
 #[derive(Debug, Clone, Copy)]
 enum Map {
     /// Exact profile: the chain from the recorded bottom pose.
@@ -180,7 +180,7 @@ pub fn total_bend(model: &RobotModel, row: &TrajRow) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gait;
+    use crate::locomotion::gait;
     use nalgebra::{Translation3, UnitQuaternion};
 
     #[test]

@@ -54,7 +54,7 @@ pub fn frame(data: &RunData, idx: usize, scale: f64) -> Result<Pic, RenderError>
         add_pipe(&mut d, p, &[mid], view_h * 0.75, 0.22, Some(0.05))?;
     }
     let mut cam = Camera::from_spec(spec);
-    cam.projection = super::spec::Projection::Orthographic;
+    cam.projection = crate::config::render::Projection::Orthographic;
     cam.look_at(mid, scale, 0.0, BAND as f64, w as f64, (h - BAND) as f64);
     let r = d.render(&cam, w as usize, h as usize, ss, BG);
     let (fw, fh, mut rgb) = r.to_rgb(ss);

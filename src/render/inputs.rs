@@ -6,9 +6,9 @@
 use std::path::Path;
 
 use super::RenderError;
-use crate::input::read_toml;
-use crate::output::write_atomic;
-use crate::scene::Scene;
+use crate::config::input::read_toml;
+use crate::config::scene::Scene;
+use crate::output::atomic::write_atomic;
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RenderError + '_ {
     move |source| RenderError::Write {

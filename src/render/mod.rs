@@ -21,7 +21,7 @@
 //! markers, with `DIR/report.html` linking the two.
 //!
 //! Sizes: PNGs are `[render] width × height` px, the GIF `gif_width ×
-//! gif_height` (see [`spec`]). Output is deterministic: the same run gives
+//! gif_height` (see [`crate::config::render`]). Output is deterministic: the same run gives
 //! byte-identical files.
 
 pub mod camera;
@@ -35,17 +35,16 @@ pub mod inputs;
 pub mod raster;
 pub mod report;
 pub mod scene3d;
-pub mod spec;
 
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
+pub use crate::config::render::{Projection, RenderSpec};
 pub use data::RunData;
 pub use inputs::write_inputs;
-pub use spec::{Projection, RenderSpec};
 
-use crate::output::write_atomic;
+use crate::output::atomic::write_atomic;
 
 /// A failure while rendering.
 #[derive(Debug, thiserror::Error)]
@@ -89,7 +88,7 @@ pub enum RenderError {
     Input(#[source] crate::InputError),
     /// The wall mesh could not be loaded.
     #[error("pipe wall")]
-    Pipe(#[from] crate::pipe::PipeError),
+    Pipe(#[from] crate::geometry::pipe::PipeError),
     /// Drawing or encoding failed.
     #[error("drawing: {0}")]
     Draw(String),

@@ -13,9 +13,9 @@ use super::font::{self, Key, fmt_len, legend, rgb, text, with_canvas};
 use super::geom::{self, BodyShape};
 use super::raster::Raster;
 use super::{Pic, RenderError};
-use crate::gait::End;
-use crate::pipe;
-use crate::scene::ScenePipe;
+use crate::config::scene::ScenePipe;
+use crate::geometry::pipe;
+use crate::locomotion::gait::End;
 
 /// Background.
 pub const BG: Rgb = [1.0, 1.0, 1.0];
@@ -846,7 +846,7 @@ fn side_by_side(
         spec.fov,
     );
     cam2.fit(fit, vw, top, vw, vh, 30.0);
-    if spec.projection == super::spec::Projection::Orthographic {
+    if spec.projection == crate::config::render::Projection::Orthographic {
         let sc = cam.scale.min(cam2.scale);
         cam.scale = sc;
         cam2.scale = sc;

@@ -37,7 +37,7 @@
 //!   [`BIAS_TIME`]).
 //!
 //! Every draw comes from ChaCha8 streams of the scene seed: stream 1 is the
-//! actuator's ([`crate::sim`]); streams 2 and 3 the bottom and top AHRS,
+//! actuator's ([`crate::locomotion::sim`]); streams 2 and 3 the bottom and top AHRS,
 //! 4 and 5 the bottom and top raw IMU, 6 the dropouts. A dropped sample is
 //! all NaN (written empty in `imu.csv`); estimators skip it and count it.
 
@@ -49,9 +49,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::input::{InputError, Problems, Table, read_toml};
-use crate::lie;
-use crate::sim::Sample;
+use crate::config::input::{InputError, Problems, Table, read_toml};
+use crate::geometry::lie;
+use crate::locomotion::sim::Sample;
 
 /// The bias instability is the σ a bias random walk reaches after this time (s).
 pub const BIAS_TIME: f64 = 100.0;

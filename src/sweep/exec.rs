@@ -22,8 +22,8 @@ use super::SweepError;
 use super::plan::Plan;
 use super::rows::{self, Record};
 use super::spec;
+use crate::config::scene::Scene;
 use crate::run;
-use crate::scene::Scene;
 
 /// What every run needs.
 pub struct Context<'a> {
@@ -65,7 +65,11 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Simulate one run and summarise it.
-fn simulate(ctx: &Context<'_>, seed: u64, values: &[f64]) -> Result<run::Summary, String> {
+fn simulate(
+    ctx: &Context<'_>,
+    seed: u64,
+    values: &[f64],
+) -> Result<crate::output::summary::Summary, String> {
     let mut table = ctx.base.clone();
     table.insert("seed".into(), toml::Value::Integer(seed as i64));
     for (vary, x) in ctx.plan.vary.iter().zip(values) {

@@ -31,9 +31,9 @@ pub mod stats;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use crate::config::input::{InputError, read_toml};
+use crate::config::scene::Scene;
 use crate::contact::ModelKind;
-use crate::input::{InputError, read_toml};
-use crate::scene::Scene;
 
 pub use plan::{Plan, Seeds, Shard};
 pub use spec::{Vary, VaryArg};
@@ -303,7 +303,7 @@ pub fn summarise(
     let st = stats::compute(plan, shard, &data);
     let json = serde_json::to_string_pretty(&st).expect("statistics serialise");
     let path = dir.join(files::JSON);
-    crate::output::write_atomic(&path, format!("{json}\n").as_bytes())
+    crate::output::atomic::write_atomic(&path, format!("{json}\n").as_bytes())
         .map_err(|e| SweepError::io(&path, e))?;
     if plots {
         plots::draw(dir, plan, &data)?;

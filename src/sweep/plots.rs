@@ -109,7 +109,7 @@ fn save_png(path: &Path, rgb: Vec<u8>) -> Result<(), SweepError> {
         path: path.to_path_buf(),
         why: e.to_string(),
     })?;
-    crate::output::write_atomic(path, &bytes).map_err(|e| SweepError::io(path, e))
+    crate::output::atomic::write_atomic(path, &bytes).map_err(|e| SweepError::io(path, e))
 }
 
 fn number_label(x: &f64) -> String {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::SweepError;
 use super::csv;
 use super::plan::Plan;
-use crate::output::AtomicFile;
+use crate::output::atomic::AtomicFile;
 
 /// Run index column.
 pub const RUN: &str = "run";

@@ -232,7 +232,7 @@ fn target_kind(field: &str, v: &toml::Value) -> Result<bool, SweepError> {
     let not_number = || {
         SweepError::BadVary(format!(
             "--vary {field}: the scene's value {} is not a number or an array of numbers",
-            crate::input::show(v)
+            crate::config::input::show(v)
         ))
     };
     match v {
@@ -314,7 +314,7 @@ pub fn resolve(arg: &VaryArg, table: &toml::Table) -> Result<Vary, SweepError> {
             return Err(SweepError::BadVary(format!(
                 "--vary {arg}: {} holds whole numbers ({}), but {bad} is not one",
                 arg.field,
-                crate::input::show(target)
+                crate::config::input::show(target)
             )));
         }
         if let Some(bad) = values.iter().find(|x| x.abs() > 9.0e15) {

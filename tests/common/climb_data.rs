@@ -5,9 +5,9 @@
 
 use kresling::RobotModel;
 use kresling::estimation::smoother::GraphSample;
-use kresling::gait::End;
+use kresling::geometry::lie::{exp_so3, retract};
 use kresling::kinematics;
-use kresling::lie::{exp_so3, retract};
+use kresling::locomotion::gait::End;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

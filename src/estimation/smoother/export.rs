@@ -116,7 +116,7 @@ use super::noise::Gaussian;
 use super::robust::Robust;
 use super::variables::{BiasKey, Key, Layout, PoseKey, SampleState, Values, WalkKey};
 use super::{SmootherError, Solution};
-use crate::pipe::{Centreline, Pipe, Segment};
+use crate::geometry::pipe::{Centreline, Pipe, Segment};
 
 /// Format name in `"format"`.
 pub const FORMAT: &str = "kresling-factor-graph";
@@ -172,7 +172,7 @@ struct QuatJson {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct WalkCouplingJson {
     tendons: Vec<[f64; 3]>,
-    sections: Vec<crate::model::SectionModel>,
+    sections: Vec<crate::config::model::SectionModel>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -953,13 +953,13 @@ fn values_from<'a>(
             (Key::Pose(p), ValueJson::Pose(x)) => {
                 let x = pose_from(x, ks)?;
                 match p.disk {
-                    crate::gait::End::Bottom => samples[i].bottom = x,
-                    crate::gait::End::Top => samples[i].top = x,
+                    crate::locomotion::gait::End::Bottom => samples[i].bottom = x,
+                    crate::locomotion::gait::End::Top => samples[i].top = x,
                 }
             }
             (Key::Bias(b), ValueJson::Vector(x)) => match b.disk {
-                crate::gait::End::Bottom => samples[i].bias_bottom = Vector3::from(*x),
-                crate::gait::End::Top => samples[i].bias_top = Vector3::from(*x),
+                crate::locomotion::gait::End::Bottom => samples[i].bias_bottom = Vector3::from(*x),
+                crate::locomotion::gait::End::Top => samples[i].bias_top = Vector3::from(*x),
             },
             (Key::Walk(w), ValueJson::Vector(x)) => samples[i].walk[w.section] = Vector3::from(*x),
             _ => {

@@ -49,9 +49,9 @@ use super::noise::Gaussian;
 use super::robust::Robust;
 use super::se3;
 use super::variables::{BiasKey, Key, MAX_WALK_SECTIONS, PoseKey, Values, WalkKey};
-use crate::lie::{exp_so3, jr_inv_so3, jr_so3, log_so3};
-use crate::model::SectionModel;
-use crate::pipe::Pipe;
+use crate::config::model::SectionModel;
+use crate::geometry::lie::{exp_so3, jr_inv_so3, jr_so3, log_so3};
+use crate::geometry::pipe::Pipe;
 
 /// Why a pose–pose between factor exists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -684,8 +684,8 @@ impl Factor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gait::End;
-    use crate::lie::retract;
+    use crate::geometry::lie::retract;
+    use crate::locomotion::gait::End;
 
     fn pose(a: [f64; 6]) -> Isometry3<f64> {
         Isometry3::new(
@@ -903,7 +903,7 @@ mod tests {
                 Point3::origin(),
                 Vector3::z(),
                 Vector3::x(),
-                crate::pipe::ElbowSpec {
+                crate::geometry::pipe::ElbowSpec {
                     run_in: 0.3,
                     bend_radius: 0.2,
                     angle: std::f64::consts::FRAC_PI_2,

@@ -32,8 +32,8 @@ use super::graph::{
 use super::marginals::last_block;
 use super::variables::{Layout, SampleState, Values};
 use super::{ConsiderModel, GraphSample, SmootherConfig, SmootherError};
-use crate::model::RobotModel;
-use crate::pipe::Pipe;
+use crate::config::model::RobotModel;
+use crate::geometry::pipe::Pipe;
 
 /// One online estimate.
 #[derive(Debug, Clone, PartialEq)]

@@ -48,11 +48,11 @@ use super::robust::Robust;
 use super::solver::{LmOptions, LmReport, levenberg_marquardt};
 use super::variables::{Key, Layout, PoseKey, SampleState, Values, WalkKey, b, g, t};
 use super::{GraphSample, SmootherConfig, SmootherError, Solution};
-use crate::gait::End;
+use crate::config::model::RobotModel;
+use crate::geometry::lie::jr_inv_so3;
+use crate::geometry::pipe::Pipe;
 use crate::kinematics;
-use crate::lie::jr_inv_so3;
-use crate::model::RobotModel;
-use crate::pipe::Pipe;
+use crate::locomotion::gait::End;
 
 /// A Gaussian prior on one sample's block left by marginalising the
 /// samples before it (fixed-lag mode): cost `½ δᵀ H δ + gᵀ δ`,
@@ -917,9 +917,14 @@ mod tests {
             let h = &a * a.transpose() + DMatrix::identity(d, d);
             let g = DVector::from_fn(d, |r, _| 0.1 * r as f64 - 0.5);
             let mut x = lin;
-            x.bottom =
-                crate::lie::retract(&x.bottom, &Vector6::new(0.2, -0.1, 0.3, 0.01, 0.02, -0.01));
-            x.top = crate::lie::retract(&x.top, &Vector6::new(-0.1, 0.25, 0.05, -0.02, 0.0, 0.03));
+            x.bottom = crate::geometry::lie::retract(
+                &x.bottom,
+                &Vector6::new(0.2, -0.1, 0.3, 0.01, 0.02, -0.01),
+            );
+            x.top = crate::geometry::lie::retract(
+                &x.top,
+                &Vector6::new(-0.1, 0.25, 0.05, -0.02, 0.0, 0.03),
+            );
             x.bias_bottom += Vector3::new(0.001, 0.002, -0.001);
             let values = Values {
                 layout,

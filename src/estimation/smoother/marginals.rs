@@ -206,12 +206,12 @@ impl Marginals {
     }
 
     /// 3 × 3 covariance of a gyro bias (`None` without biases).
-    pub fn bias(&self, i: usize, disk: crate::gait::End) -> Option<Matrix3<f64>> {
+    pub fn bias(&self, i: usize, disk: crate::locomotion::gait::End) -> Option<Matrix3<f64>> {
         if !self.layout.bias || i >= self.n {
             return None;
         }
         let d = self.layout.dim();
-        let o = if disk == crate::gait::End::Bottom {
+        let o = if disk == crate::locomotion::gait::End::Bottom {
             12
         } else {
             15

@@ -20,7 +20,7 @@
 //!
 //! Conventions: SI units; quaternions `[w, x, y, z]`; pose tangents
 //! rotation first `[φ; ρ]`, right (body-frame) perturbations
-//! ([`crate::lie`]).
+//! ([`crate::geometry::lie`]).
 //!
 //! ```no_run
 //! # use kresling::estimation::smoother::*;
@@ -47,7 +47,7 @@ pub mod variables;
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-use crate::gait::End;
+use crate::locomotion::gait::End;
 
 pub use factors::{BetweenRole, Factor, FactorKind};
 pub use fixed_lag::{Estimate, FixedLag};
@@ -78,7 +78,7 @@ pub trait ConsiderModel: std::fmt::Debug + Send + Sync {
         &self,
         factors: &[Factor],
         values: &Values,
-        pipe: Option<&crate::pipe::Pipe>,
+        pipe: Option<&crate::geometry::pipe::Pipe>,
         offset: usize,
         g: &mut nalgebra::DMatrix<f64>,
     );

@@ -2,7 +2,7 @@
 //! `Pose3` convention, used by the pose residuals of [`super::factors`].
 //!
 //! Tangent vectors are **rotation first**, `ξ = [φ; ρ]` (as everywhere in
-//! `kresling`, see [`crate::lie`]). With `J_l(φ) = J_r(−φ)` the left Jacobian
+//! `kresling`, see [`crate::geometry::lie`]). With `J_l(φ) = J_r(−φ)` the left Jacobian
 //! of SO(3):
 //!
 //! * `Exp(ξ) = (Exp φ, J_l(φ) ρ)`; `Log(R, p) = [φ; J_l(φ)⁻¹ p]`, `φ = Log R`
@@ -25,7 +25,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, Vector3, Vector6};
 
-use crate::lie::{exp_so3, hat, jr_inv_so3, jr_so3, log_so3};
+use crate::geometry::lie::{exp_so3, hat, jr_inv_so3, jr_so3, log_so3};
 
 /// Rotation part `φ` of a tangent vector.
 #[inline]

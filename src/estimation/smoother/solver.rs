@@ -11,7 +11,7 @@
 //! (Marquardt's scaling, so metres and radians need no common unit; the
 //! clamp is GTSAM's) with the block-tridiagonal Cholesky of
 //! [`super::block`]. The candidate is the **retraction** `x ⊕ δ`
-//! (`T ⊕ ξ = (R Exp φ, p + R ρ)`, [`crate::lie::retract`]); **local
+//! (`T ⊕ ξ = (R Exp φ, p + R ρ)`, [`crate::geometry::lie::retract`]); **local
 //! coordinates** `T₂ ⊖ T₁ = [Log(R₁ᵀR₂); R₁ᵀ(p₂ − p₁)]` are its inverse. A
 //! step is accepted when `F(x ⊕ δ) ≤ F(x)`, then `λ ← λ/10` (and `λ ← 0`,
 //! the plain Gauss–Newton step, below 10⁻⁹); otherwise `λ ← 10λ` (from 0:

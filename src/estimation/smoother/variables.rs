@@ -19,15 +19,15 @@
 //! so the normal equations are block-tridiagonal in this order.
 //!
 //! Pose perturbations are `ξ = [φ; ρ]` (rotation first) in the product
-//! retraction of [`crate::lie::retract`]: `T ⊕ ξ = (R Exp φ, p + R ρ)`;
+//! retraction of [`crate::geometry::lie::retract`]: `T ⊕ ξ = (R Exp φ, p + R ρ)`;
 //! biases are perturbed additively.
 
 use std::fmt;
 
 use nalgebra::{Isometry3, Vector3, Vector6};
 
-use crate::gait::End;
-use crate::lie;
+use crate::geometry::lie;
+use crate::locomotion::gait::End;
 
 /// Key of a pose variable: `B(i)` or `T(i)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

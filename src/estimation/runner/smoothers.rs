@@ -1,5 +1,5 @@
 //! The factor-graph smoothers as estimators of a run: the batch
-//! [`smoother`](super::smoother) over every sample (`smoother`) and the
+//! [`smoother`](crate::estimation::smoother) over every sample (`smoother`) and the
 //! online fixed-lag smoother (`fixed_lag`, an estimate at every sample from
 //! the samples up to it).
 //!
@@ -11,15 +11,15 @@
 
 use nalgebra::Matrix6;
 
-use super::config::{EstimatorsSpec, SmootherSpec};
-use super::smoother::{
+use crate::config::model::RobotModel;
+use crate::estimation::config::{EstimatorsSpec, SmootherSpec};
+use crate::estimation::smoother::{
     AhrsBias, FactorGraph, FixedLag, GraphSample, LmOptions, SmootherConfig, SmootherError,
     build_graph,
 };
-use super::track::{Estimate, Inputs, Track};
-use crate::gait::End;
-use crate::model::RobotModel;
-use crate::pipe::Pipe;
+use crate::estimation::track::{Estimate, Inputs, Track};
+use crate::geometry::pipe::Pipe;
+use crate::locomotion::gait::End;
 use crate::sensors::imu::{ImuData, ImuSpec};
 
 /// The [`SmootherConfig`] of a scene.
@@ -49,7 +49,7 @@ pub fn config(
     // theirs; the white part keeps the within-segment bridge (T̄/6)
     let walk_vars = s.walk_states
         && spec.actuator_walk > 0.0
-        && (1..=super::smoother::variables::MAX_WALK_SECTIONS).contains(&sections);
+        && (1..=crate::estimation::smoother::variables::MAX_WALK_SECTIONS).contains(&sections);
     if walk_vars {
         cfg.walk = Some(spec.actuator_walk);
         cfg.walk_sections = sections;
@@ -156,7 +156,7 @@ pub fn samples(
                 let mount = spec.mount(d);
                 (
                     q.filter(|_| orientation)
-                        .map(|q| super::baseline::disk_orientation(&q, mount)),
+                        .map(|q| crate::estimation::baseline::disk_orientation(&q, mount)),
                     r.and_then(|r| r.gyro())
                         .filter(|_| rates)
                         .map(|w| mount.rotation * w),
@@ -198,7 +198,7 @@ impl Problem<'_> {
 
     /// The smoother configuration.
     pub fn config(&self) -> SmootherConfig {
-        let seg = super::consider::Segments::of(self.inputs);
+        let seg = crate::estimation::consider::Segments::of(self.inputs);
         let mean = seg.duration.iter().sum::<f64>() / seg.len().max(1) as f64;
         config(
             self.spec,
@@ -211,13 +211,13 @@ impl Problem<'_> {
 
     /// The consider sources of the scene (none unless
     /// [`SmootherSpec::consider`]).
-    pub fn sources(&self) -> Option<super::consider::Sources> {
+    pub fn sources(&self) -> Option<crate::estimation::consider::Sources> {
         self.sources_for(&self.config())
     }
 
-    fn sources_for(&self, cfg: &SmootherConfig) -> Option<super::consider::Sources> {
+    fn sources_for(&self, cfg: &SmootherConfig) -> Option<crate::estimation::consider::Sources> {
         let s = &self.spec.smoother;
-        s.consider.then(|| super::consider::Sources {
+        s.consider.then(|| crate::estimation::consider::Sources {
             calibration: s.calibration.or(self.spec.eskf.calibration),
             // walk variables carry the walk themselves
             walk: if cfg.walk.is_some() {
@@ -271,10 +271,10 @@ pub fn batch(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let cov = sol.marginals()?;
     let n = sol.bottom.len();
     let (cb, ct) = match p.sources_for(&cfg) {
-        Some(src) => super::consider::covariances(
+        Some(src) => crate::estimation::consider::covariances(
             &graph,
             &sol.values,
-            &super::consider::Consider::new(p.model, p.inputs, &src),
+            &crate::estimation::consider::Consider::new(p.model, p.inputs, &src),
         )?,
         None => (vec![Matrix6::zeros(); n], vec![Matrix6::zeros(); n]),
     };
@@ -301,9 +301,9 @@ pub fn fixed_lag(p: &Problem<'_>) -> Result<Track, SmootherError> {
     let pipe = p.pipe.filter(|_| p.spec.smoother.wall);
     let mut lag = FixedLag::new(p.model, p.inputs.dt, &p.inputs.initial, &cfg, pipe)?;
     if let Some(src) = p.sources_for(&cfg) {
-        lag = lag.with_consider(std::sync::Arc::new(super::consider::Consider::new(
-            p.model, p.inputs, &src,
-        )));
+        lag = lag.with_consider(std::sync::Arc::new(
+            crate::estimation::consider::Consider::new(p.model, p.inputs, &src),
+        ));
     }
     let mut track = Track::new("fixed_lag", samples.len());
     for s in &samples {

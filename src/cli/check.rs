@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::Args;
 use kresling::RobotModel;
-use kresling::input::read_toml;
-use kresling::scene::Scene;
+use kresling::config::input::read_toml;
+use kresling::config::scene::Scene;
 use kresling::sensors::imu::ImuModel;
 
 #[derive(Debug, Args)]

@@ -22,11 +22,11 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use crate::body::BodyLayout;
+use crate::config::model::RobotModel;
 use crate::contact::{Capsule, ContactError, ContactModel, LinkContact};
-use crate::gait::{self, Bodies, End, Gait, Profile};
 use crate::kinematics::Tendons;
-use crate::model::RobotModel;
+use crate::locomotion::body::BodyLayout;
+use crate::locomotion::gait::{self, Bodies, End, Gait, Profile};
 
 /// Contact rule options.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,7 +149,7 @@ pub struct Setup<'a> {
     pub initial_tendons: Vec<Tendons>,
     /// Steer along a known pipe centreline: the pipe and the nominal model
     /// the planner uses (see [`steer_target`]).
-    pub steer: Option<(&'a crate::pipe::Pipe, &'a RobotModel)>,
+    pub steer: Option<(&'a crate::geometry::pipe::Pipe, &'a RobotModel)>,
     /// Origin and unit axis that define "height".
     pub height_origin: Point3<f64>,
     /// Unit axis of "height" (the pipe's axis at its start).
@@ -539,7 +539,7 @@ pub fn simulate(
 /// passes. A straight pipe leaves the targets unchanged.
 pub fn steer_target(
     model: &RobotModel,
-    pipe: &crate::pipe::Pipe,
+    pipe: &crate::geometry::pipe::Pipe,
     anchored: End,
     anchor: &Isometry3<f64>,
     target: &[Tendons],

@@ -19,7 +19,7 @@
 //! arrow_step = 25           # samples between orientation arrows (default: about 30 arrows)
 //! ```
 
-use crate::input::Table;
+use crate::config::input::Table;
 
 /// How 3D views are projected. Both keep one scale for every axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -17,7 +17,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::input::{InputError, Problems, Table, read_toml};
+use crate::config::input::{InputError, Problems, Table, read_toml};
 use crate::kinematics::Tendons;
 
 /// One tendon-driven section.
@@ -85,7 +85,7 @@ impl RobotModel {
 
     /// Parse and validate model text (for tests and embedded models).
     pub fn from_str(path: &Path, text: &str) -> Result<Self, InputError> {
-        let table = crate::input::parse_toml(path, text.as_bytes())?;
+        let table = crate::config::input::parse_toml(path, text.as_bytes())?;
         Self::from_table(path, &table)
     }
 

@@ -1,21 +1,24 @@
 //! Running every estimator a scene asks for on a simulated run, scoring
 //! them, and the CSV files `truth.csv` and `estimates.csv`.
 
+pub mod smoothers;
+
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use nalgebra::{Isometry3, Matrix3};
 
-use super::config::{EstimatorsSpec, Kind};
-use super::eskf::Assumptions;
-use super::metrics::{self, Metrics};
-use super::track::{Inputs, Track};
-use super::{baseline, ekf, eskf, smoothing};
-use crate::model::RobotModel;
-use crate::pipe::Pipe;
-use crate::scene::Scene;
+use crate::estimation::config::{EstimatorsSpec, Kind};
+use crate::estimation::eskf::Assumptions;
+use crate::estimation::metrics::{self, Metrics};
+use crate::estimation::track::{Inputs, Track};
+
+use crate::config::model::RobotModel;
+use crate::config::scene::Scene;
+use crate::estimation::{baseline, ekf, eskf};
+use crate::geometry::pipe::Pipe;
+use crate::locomotion::sim::Run;
 use crate::sensors::imu::{self, ImuData, ImuSpec};
-use crate::sim::Run;
 
 /// What estimation needs besides the run.
 #[derive(Debug, Clone, Copy)]
@@ -126,7 +129,7 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
                 ));
             }
             Kind::Smoother | Kind::FixedLag => {
-                let problem = smoothing::Problem {
+                let problem = smoothers::Problem {
                     model: setup.model,
                     inputs: &inputs,
                     imu: setup.imu.zip(data.as_ref()),
@@ -134,9 +137,9 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
                     spec,
                 };
                 let track = if *kind == Kind::Smoother {
-                    smoothing::batch(&problem)
+                    smoothers::batch(&problem)
                 } else {
-                    smoothing::fixed_lag(&problem)
+                    smoothers::fixed_lag(&problem)
                 };
                 match track {
                     Ok(t) => tracks.push(t),
@@ -161,13 +164,13 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
 }
 
 /// The batch smoother's factor graph of a run, solved, as JSON
-/// ([`super::smoother::export`]): what `kresling run --export-graph` writes.
+/// ([`crate::estimation::smoother::export`]): what `kresling run --export-graph` writes.
 /// `imu` are the run's readings (simulated again when `None`).
 pub fn graph_json(
     setup: &Setup<'_>,
     run: &Run,
     imu: Option<&ImuData>,
-) -> Result<String, super::smoother::SmootherError> {
+) -> Result<String, crate::estimation::smoother::SmootherError> {
     let simulated;
     let data = match (setup.imu, imu) {
         (Some(_), Some(d)) => Some(d),
@@ -178,7 +181,7 @@ pub fn graph_json(
         (None, _) => None,
     };
     let inputs = Inputs::from_run(run, setup.initial, setup.dt);
-    let problem = smoothing::Problem {
+    let problem = smoothers::Problem {
         model: setup.model,
         inputs: &inputs,
         imu: setup.imu.zip(data),
@@ -188,7 +191,7 @@ pub fn graph_json(
     let cfg = problem.config();
     let graph = problem.graph()?;
     let sol = graph.optimize(&cfg.lm)?;
-    super::smoother::export::to_json(&graph, Some(&sol))
+    crate::estimation::smoother::export::to_json(&graph, Some(&sol))
 }
 
 fn pose(s: &mut String, p: &Isometry3<f64>) {

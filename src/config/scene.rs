@@ -62,7 +62,7 @@
 //! axial_step = 0.005      # physics: mesh ring spacing in bends (m; straight runs are one span)
 //! prediction_distance = 1e-4    # physics: contact detection range (m)
 //!
-//! [render]                # optional: see crate::render::spec
+//! [render]                # optional: see crate::config::render
 //! azimuth = -1.2          # viewpoint (rad)
 //! elevation = 0.3
 //! ```
@@ -71,17 +71,17 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::body;
+use crate::config::input::{InputError, Problems, Table, read_toml};
+use crate::config::model::RobotModel;
 use crate::contact::ModelKind;
 use crate::contact::analytic::AnalyticContact;
 use crate::estimation::config::{self as estconfig, EstimatorsSpec};
-use crate::gait::{self, Bodies, Cycle, End, Gait, Profile};
-use crate::input::{InputError, Problems, Table, read_toml};
+use crate::geometry::pipe::{Centreline, Pipe, Segment};
 use crate::kinematics::Tendons;
-use crate::model::RobotModel;
-use crate::pipe::{Centreline, Pipe, Segment};
+use crate::locomotion::body;
+use crate::locomotion::gait::{self, Bodies, Cycle, End, Gait, Profile};
+use crate::locomotion::sim::Rule;
 use crate::sensors::imu::{self, ImuSpec};
-use crate::sim::Rule;
 
 /// The pipe of a scene.
 #[derive(Debug, Clone)]
@@ -333,7 +333,7 @@ fn read_tendon_list(
     let toml::Value::Array(items) = v else {
         t.problems().push(
             path,
-            crate::input::show(v),
+            crate::config::input::show(v),
             "must be an array of [l1, l2, l3] triples, one per section",
         );
         return None;
@@ -346,7 +346,7 @@ fn read_tendon_list(
         if out.len() != m.sections.len() {
             t.problems().push(
                 path,
-                crate::input::show(v),
+                crate::config::input::show(v),
                 format!(
                     "needs one [l1, l2, l3] triple per section: the robot has {}, got {}",
                     m.sections.len(),
@@ -402,7 +402,7 @@ fn per_section(t: &Table<'_>, key: &'static str, n: usize, default: f64) -> Opti
                 _ => {
                     t.problem(
                         key,
-                        crate::input::show(&toml::Value::Array(a.clone())),
+                        crate::config::input::show(&toml::Value::Array(a.clone())),
                         format!("must be a number or {n} finite numbers (one per section)"),
                     );
                     None
@@ -412,7 +412,7 @@ fn per_section(t: &Table<'_>, key: &'static str, n: usize, default: f64) -> Opti
         Some(v) => {
             t.problem(
                 key,
-                crate::input::show(v),
+                crate::config::input::show(v),
                 format!("must be a number or {n} finite numbers (one per section)"),
             );
             None
@@ -632,7 +632,7 @@ fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
                 None => true,
                 Some(toml::Value::Boolean(b)) => *b,
                 Some(v) => {
-                    c.problem("refine", crate::input::show(v), "must be true or false");
+                    c.problem("refine", crate::config::input::show(v), "must be true or false");
                     true
                 }
             };
@@ -733,7 +733,7 @@ fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     let render = t
         .opt_table("render")
         .map(|rt| {
-            let r = crate::render::spec::read(&rt);
+            let r = crate::config::render::read(&rt);
             rt.finish();
             r
         })

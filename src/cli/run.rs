@@ -5,10 +5,11 @@ use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
-use kresling::run::{self, Summary};
-use kresling::scene::Scene;
-use kresling::sim::{EventKind, Run};
+use kresling::locomotion::sim::{EventKind, Run};
+use kresling::output::summary::Summary;
+use kresling::run;
 use serde_json::json;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -174,15 +175,15 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         let default = kresling::estimation::config::EstimatorsSpec::default();
         let mut first = scene.clone();
         first.seed = outcome.summary.seed;
-        let setup = kresling::estimation::pipeline::scene_setup(&first, &default)
+        let setup = kresling::estimation::runner::scene_setup(&first, &default)
             .ok_or_else(|| anyhow::anyhow!("--export-graph: no estimation setup"))?;
-        let json = kresling::estimation::pipeline::graph_json(
+        let json = kresling::estimation::runner::graph_json(
             &setup,
             &outcome.run,
             outcome.eval.as_ref().and_then(|e| e.imu.as_ref()),
         )
         .map_err(|e| anyhow::anyhow!("--export-graph: the smoother failed: {e}"))?;
-        kresling::output::write_atomic(path, json.as_bytes())
+        kresling::output::atomic::write_atomic(path, json.as_bytes())
             .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
         println!("  factor graph in {}", path.display());
     }
@@ -329,8 +330,8 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 .last()
                 .map_or(1, |x| x.last_sample + 1);
             let free = match c.anchored {
-                kresling::gait::End::Bottom => r.layout.top(),
-                kresling::gait::End::Top => 0,
+                kresling::locomotion::gait::End::Bottom => r.layout.top(),
+                kresling::locomotion::gait::End::Top => 0,
             };
             let mut worst: std::collections::BTreeMap<usize, f64> =
                 std::collections::BTreeMap::new();
@@ -338,8 +339,9 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 &r.samples[first.min(r.samples.len())..=c.last_sample.min(r.samples.len() - 1)]
             {
                 for (b, cl) in smp.clearances.iter().enumerate() {
-                    let may_halt =
-                        scene.contact.rule.bodies == kresling::gait::Bodies::Whole || b == free;
+                    let may_halt = scene.contact.rule.bodies
+                        == kresling::locomotion::gait::Bodies::Whole
+                        || b == free;
                     if !may_halt && *cl <= 0.0 {
                         let e = worst.entry(b).or_insert(0.0);
                         *e = e.max(-cl);

@@ -18,10 +18,10 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
-use crate::body;
+use crate::config::model::RobotModel;
 use crate::contact::Capsule;
 use crate::kinematics::{self, Tendons};
-use crate::model::RobotModel;
+use crate::locomotion::body;
 
 /// Which end disk is anchored to the wall.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,9 +10,9 @@
 
 use nalgebra::Point3;
 
+use crate::config::model::RobotModel;
 use crate::contact::Capsule;
 use crate::kinematics::ChainPose;
-use crate::model::RobotModel;
 
 /// Link ids and radii of a model's body, in body order.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,6 @@
+//! Output files of a run: its summary ([`summary`], `summary.json`), its CSV
+//! tables ([`tables`]), all written atomically ([`atomic`]).
+
+pub mod atomic;
+pub mod summary;
+pub mod tables;

@@ -1,0 +1,121 @@
+//! The CSV tables of a run: `trajectory.csv`, `clearance.csv` and
+//! `events.csv` (columns in the README, "Outputs of `run`").
+
+use std::fmt::Write as _;
+
+use nalgebra::Isometry3;
+
+use crate::config::scene::Scene;
+use crate::locomotion::gait::End;
+use crate::locomotion::sim::Run;
+
+fn pose_cols(out: &mut String, p: &Isometry3<f64>) {
+    let q = p.rotation.quaternion();
+    let t = p.translation.vector;
+    let _ = write!(
+        out,
+        ",{},{},{},{},{},{},{}",
+        t.x, t.y, t.z, q.w, q.i, q.j, q.k
+    );
+}
+
+/// `trajectory.csv`: one row per sample.
+pub fn trajectory_csv(scene: &Scene, run: &Run) -> String {
+    let mut s = String::from("sample,time,cycle,param,mode,anchored");
+    for d in ["bottom", "top"] {
+        for c in ["x", "y", "z", "qw", "qx", "qy", "qz"] {
+            let _ = write!(s, ",{d}_{c}");
+        }
+    }
+    for k in 1..=scene.model.sections.len() {
+        for i in 1..=3 {
+            let _ = write!(s, ",s{k}_l{i}");
+        }
+    }
+    for k in 1..=scene.model.sections.len() {
+        for i in 1..=3 {
+            let _ = write!(s, ",s{k}_c{i}");
+        }
+    }
+    s.push_str(",min_clearance,min_clearance_link,penetration,contact,touching_link,halted\n");
+    for x in &run.samples {
+        let mode = match x.anchored {
+            End::Bottom => "lower_fixed",
+            End::Top => "upper_fixed",
+        };
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{}",
+            x.index,
+            x.time,
+            x.cycle,
+            x.param,
+            mode,
+            x.anchored.name()
+        );
+        pose_cols(&mut s, &x.bottom);
+        pose_cols(&mut s, &x.top);
+        for l in x.tendons.iter().chain(&x.commanded) {
+            let _ = write!(s, ",{},{},{}", l[0], l[1], l[2]);
+        }
+        let touching = if x.contact {
+            run.layout.ids[x.min_clearance.1].as_str()
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            ",{},{},{},{},{},{}",
+            fmt_f(x.min_clearance.0),
+            run.layout.ids[x.min_clearance.1],
+            x.penetration,
+            u8::from(x.contact),
+            touching,
+            u8::from(x.halted)
+        );
+    }
+    s
+}
+
+fn fmt_f(x: f64) -> String {
+    if x.is_finite() {
+        x.to_string()
+    } else {
+        String::new()
+    }
+}
+
+/// `clearance.csv`: every body's clearance at every sample.
+pub fn clearance_csv(run: &Run) -> String {
+    let mut s = String::from("sample");
+    for id in &run.layout.ids {
+        let _ = write!(s, ",{id}");
+    }
+    s.push('\n');
+    for x in &run.samples {
+        let _ = write!(s, "{}", x.index);
+        for c in &x.clearances {
+            let _ = write!(s, ",{}", fmt_f(*c));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `events.csv`.
+pub fn events_csv(run: &Run) -> String {
+    let mut s = String::from("sample,cycle,event,link,detail\n");
+    for e in &run.events {
+        let link = e.link.map_or("", |l| run.layout.ids[l].as_str());
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{}",
+            e.sample,
+            e.cycle,
+            e.kind.name(),
+            link,
+            e.detail
+        );
+    }
+    s
+}

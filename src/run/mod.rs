@@ -1,0 +1,240 @@
+//! Running a scene through the stages: build its contact model
+//! ([`contact`]), simulate it ([`crate::locomotion::sim`]), summarise it
+//! ([`crate::output::summary`]), run its estimators
+//! ([`crate::estimation::runner`]) and write the output files
+//! ([`crate::output`]).
+
+pub mod contact;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::config::scene::Scene;
+use crate::contact::ModelKind;
+use crate::estimation::metrics::{self, Metrics};
+use crate::estimation::runner::{self, Evaluation};
+use crate::geometry::pipe;
+use crate::locomotion::sim::{self, Run, Setup};
+use crate::output::atomic::write_atomic;
+use crate::output::summary::{self, EstimationInfo, SeedScores, Summary};
+use crate::output::tables;
+
+pub use contact::{contact_model, physics_contact};
+
+/// A failure while running (exit code 1), as opposed to bad input.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The contact model failed.
+    #[error(transparent)]
+    Contact(#[from] crate::contact::ContactError),
+    /// Building the wall failed.
+    #[error("pipe wall: {0}")]
+    Pipe(#[from] pipe::PipeError),
+    /// Writing outputs failed.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// OS error.
+        source: std::io::Error,
+    },
+}
+
+/// The setup of a scene's simulation.
+pub fn setup(scene: &Scene) -> Setup<'_> {
+    let (origin, axis) = scene.height_frame();
+    Setup {
+        model: scene.truth_model(),
+        actuator: scene.truth.as_ref().and_then(|t| {
+            (t.actuator_noise > 0.0 || t.actuator_walk > 0.0).then_some(sim::Actuator {
+                noise: t.actuator_noise,
+                walk: t.actuator_walk,
+                seed: scene.seed,
+            })
+        }),
+        gait: &scene.gait,
+        rule: scene.rule(),
+        initial: scene.initial,
+        initial_tendons: scene.initial_tendons.clone(),
+        steer: if scene.gait.steer {
+            scene
+                .pipe
+                .as_ref()
+                .and_then(|p| p.geometry.as_ref())
+                .map(|p| (p, &scene.model))
+        } else {
+            None
+        },
+        height_origin: origin,
+        height_axis: axis,
+    }
+}
+
+/// Simulate a scene with a contact model.
+pub fn simulate(
+    scene: &Scene,
+    kind: ModelKind,
+    progress: impl FnMut(usize, usize),
+) -> Result<(Run, Summary), RunError> {
+    let mut cm = contact_model(scene, kind)?;
+    let t0 = std::time::Instant::now();
+    let run = sim::simulate(&setup(scene), cm.as_mut(), progress)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = summary::summarise(scene, &setup(scene), kind, &run, wall);
+    Ok((run, summary))
+}
+
+/// Write a file atomically, mapping the error.
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    write_atomic(path, bytes).map_err(|source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Write `trajectory.csv`, `events.csv`, `clearance.csv`, `summary.json`
+/// (all reproducible byte for byte) and `timing.json` (the wall-clock
+/// time, `{"wall_time_s": …}`) into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    scene: &Scene,
+    run: &Run,
+    summary: &Summary,
+) -> Result<(), RunError> {
+    write(
+        &dir.join("trajectory.csv"),
+        tables::trajectory_csv(scene, run).as_bytes(),
+    )?;
+    write(&dir.join("events.csv"), tables::events_csv(run).as_bytes())?;
+    write(
+        &dir.join("clearance.csv"),
+        tables::clearance_csv(run).as_bytes(),
+    )?;
+    let json = serde_json::to_string_pretty(summary).expect("summary serialises");
+    write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    let timing = serde_json::json!({ "wall_time_s": summary.wall_time_s });
+    let json = serde_json::to_string_pretty(&timing).expect("timing serialises");
+    write(&dir.join("timing.json"), format!("{json}\n").as_bytes())
+}
+
+/// One simulated and estimated seed.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The simulation.
+    pub run: Run,
+    /// Its summary (with the estimators' scores).
+    pub summary: Summary,
+    /// Estimation, if the scene asks for it.
+    pub eval: Option<Evaluation>,
+}
+
+fn info(scene: &Scene, eval: &Evaluation, seeds: Vec<u64>) -> EstimationInfo {
+    EstimationInfo {
+        imu_model: scene.imu.as_ref().map(|i| i.model.name.clone()),
+        imu_kind: scene.imu.as_ref().map(|i| i.kind.name().to_string()),
+        imu_lost: eval.imu.as_ref().map_or(0, |d| d.lost()),
+        skipped: eval
+            .skipped
+            .iter()
+            .map(|(a, b)| [a.clone(), b.clone()])
+            .collect(),
+        seeds,
+        per_seed: Vec::new(),
+    }
+}
+
+/// Simulate a scene and run its estimators.
+pub fn simulate_and_estimate(
+    scene: &Scene,
+    kind: ModelKind,
+    progress: impl FnMut(usize, usize),
+) -> Result<Outcome, RunError> {
+    let (run, mut summary) = simulate(scene, kind, progress)?;
+    let eval = runner::evaluate_scene(scene, &run);
+    if let Some(e) = &eval {
+        summary.estimators = Some(
+            e.metrics
+                .iter()
+                .map(|(k, m)| {
+                    (
+                        k.clone(),
+                        serde_json::to_value(m).expect("metrics serialise"),
+                    )
+                })
+                .collect(),
+        );
+        summary.estimation = Some(info(scene, e, vec![scene.seed]));
+    }
+    Ok(Outcome { run, summary, eval })
+}
+
+/// Run seeds `scene.seed, scene.seed + 1, …` (`n` of them) in parallel
+/// (rayon). The returned summary is the first seed's, with `estimators`
+/// holding the mean and standard deviation of every metric over the seeds
+/// and `estimation.per_seed` every seed's scores.
+pub fn run_seeds(
+    scene: &Scene,
+    kind: ModelKind,
+    n: usize,
+) -> Result<(Vec<Outcome>, Summary), RunError> {
+    use rayon::prelude::*;
+    let seeds: Vec<u64> = (0..n.max(1) as u64)
+        .map(|i| scene.seed.wrapping_add(i))
+        .collect();
+    let outcomes: Vec<Outcome> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut sc = scene.clone();
+            sc.seed = seed;
+            simulate_and_estimate(&sc, kind, |_, _| {})
+        })
+        .collect::<Result<_, _>>()?;
+    let mut summary = outcomes[0].summary.clone();
+    if n > 1
+        && let Some(e) = &outcomes[0].eval
+    {
+        let tables: Vec<&BTreeMap<String, Metrics>> = outcomes
+            .iter()
+            .filter_map(|o| o.eval.as_ref().map(|e| &e.metrics))
+            .collect();
+        summary.estimators = Some(
+            metrics::aggregate_all(&tables)
+                .into_iter()
+                .map(|(k, v)| (k, serde_json::Value::Object(v)))
+                .collect(),
+        );
+        let mut inf = info(scene, e, seeds.clone());
+        inf.per_seed = outcomes
+            .iter()
+            .zip(&seeds)
+            .filter_map(|(o, s)| {
+                o.eval.as_ref().map(|e| SeedScores {
+                    seed: *s,
+                    estimators: e.metrics.clone(),
+                })
+            })
+            .collect();
+        summary.estimation = Some(inf);
+    }
+    Ok((outcomes, summary))
+}
+
+/// Write `imu.csv`, `truth.csv` and `estimates.csv` into `dir`.
+pub fn write_estimation(
+    dir: &Path,
+    scene: &Scene,
+    run: &Run,
+    eval: &Evaluation,
+) -> Result<(), RunError> {
+    if let Some(d) = &eval.imu {
+        write(
+            &dir.join("imu.csv"),
+            crate::sensors::imu::csv(d, scene.gait.sample_period).as_bytes(),
+        )?;
+    }
+    write(&dir.join("truth.csv"), runner::truth_csv(run).as_bytes())?;
+    write(
+        &dir.join("estimates.csv"),
+        runner::estimates_csv(eval, run).as_bytes(),
+    )
+}
