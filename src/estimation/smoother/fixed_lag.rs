@@ -24,14 +24,17 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6};
 
-use super::block::{BlockSystem, cholesky_in_place, dot, forward};
+use super::block::{BlockCholesky, BlockSystem, cholesky_in_place, dot, forward};
+use super::config::SmootherConfig;
+use super::consider_model::ConsiderModel;
+use super::error::SmootherError;
 use super::graph::{
     FactorGraph, MarginalPrior, SampleContext, append_sample, linearize_into, predict,
     prior_factors,
 };
 use super::marginals::last_block;
+use super::sample::GraphSample;
 use super::variables::{Layout, SampleState, Values};
-use super::{ConsiderModel, GraphSample, SmootherConfig, SmootherError};
 use crate::config::model::RobotModel;
 use crate::geometry::pipe::Pipe;
 
@@ -162,46 +165,7 @@ impl FixedLag {
 
     /// Add a sample, update the window and return the newest estimate.
     pub fn push(&mut self, sample: &GraphSample) -> Result<Estimate, SmootherError> {
-        let ctx = SampleContext {
-            model: &self.model,
-            cfg: &self.cfg,
-            dt: self.dt,
-            pipe: self.pipe.as_ref(),
-            layout: self.layout,
-        };
-        let mut window = match self.window.take() {
-            None => {
-                let mut factors = Vec::new();
-                prior_factors(&self.prior, &self.cfg, self.layout, &mut factors)?;
-                let (fk, skipped) = append_sample(&ctx, 0, sample, &mut factors)?;
-                self.skipped += skipped;
-                let values = Values {
-                    layout: self.layout,
-                    samples: vec![SampleState::new(self.prior, self.prior * fk)],
-                };
-                FactorGraph::new(values, factors, None, self.pipe.clone(), self.dt)?
-            }
-            Some(mut w) => {
-                let i = w.len();
-                let mut new = Vec::new();
-                let res = append_sample(&ctx, i, sample, &mut new);
-                let (fk, skipped) = match res {
-                    Ok(v) => v,
-                    Err(e) => {
-                        self.window = Some(w);
-                        return Err(e);
-                    }
-                };
-                self.skipped += skipped;
-                let (values, factors, _) = w.parts_mut();
-                // warm start: the previous sample is already an estimate, so
-                // no IMU re-seeding at a switch (pass "no switch")
-                let next = predict(&mut values.samples[i - 1], sample.anchored, sample, &fk);
-                values.samples.push(next);
-                factors.extend(new);
-                w
-            }
-        };
+        let mut window = self.grow_window(sample)?;
         let rep = match window.solve(window.initial().clone(), &self.cfg.lag_lm) {
             Ok(r) => r,
             Err(e) => {
@@ -238,41 +202,14 @@ impl FixedLag {
             iterations: rep.iterations,
         };
         if let Some(c) = &mut self.consider {
-            let p = c.model.len();
-            let mut grown = DMatrix::zeros(n * d, p);
-            c.model.accumulate(
-                window.factors(),
-                &rep.values,
-                self.pipe.as_ref(),
-                self.offset,
-                &mut grown,
-            );
-            c.window = grown;
-            // the newest poses' rows of H⁻¹ (12 solves, by symmetry its
-            // columns), then s = (H⁻¹)_{newest, :} G for every parameter
-            let o = (n - 1) * d;
-            let mut rows = DMatrix::zeros(n * d, 12);
-            let mut col = vec![0.0; n * d];
-            for r in 0..12 {
-                col.fill(0.0);
-                col[o + r] = 1.0;
-                chol.solve_in_place(&mut col);
-                rows.column_mut(r).copy_from_slice(&col);
-            }
-            let mut g = c.window.clone();
-            for k in 0..p {
-                for r in 0..d {
-                    g[(r, k)] += c.prior[(r, k)];
-                }
-            }
-            let sens = rows.transpose() * g;
-            for k in 0..p {
-                let s2 = c.model.sigma(k).powi(2);
-                let b = nalgebra::Vector6::from_fn(|r, _| sens[(r, k)]);
-                let t = nalgebra::Vector6::from_fn(|r, _| sens[(6 + r, k)]);
-                est.cov_bottom += b * b.transpose() * s2;
-                est.cov_top += t * t.transpose() * s2;
-            }
+            let at = Window {
+                graph: &window,
+                values: &rep.values,
+                chol: &chol,
+                pipe: self.pipe.as_ref(),
+                offset: self.offset,
+            };
+            c.add_covariance(&at, d, &mut est);
         }
         let res = if n > self.cfg.window {
             self.marginalize_oldest(&mut window)
@@ -281,6 +218,53 @@ impl FixedLag {
         };
         self.window = Some(window);
         res.map(|_| est)
+    }
+
+    /// Take the window out and add `sample` to it: its factors, and its
+    /// variables dead-reckoned from the previous estimate (at the first
+    /// sample, a new window with the prior factors). On error the window is
+    /// left as it was.
+    fn grow_window(&mut self, sample: &GraphSample) -> Result<FactorGraph, SmootherError> {
+        let ctx = SampleContext {
+            model: &self.model,
+            cfg: &self.cfg,
+            dt: self.dt,
+            pipe: self.pipe.as_ref(),
+            layout: self.layout,
+        };
+        Ok(match self.window.take() {
+            None => {
+                let mut factors = Vec::new();
+                prior_factors(&self.prior, &self.cfg, self.layout, &mut factors)?;
+                let (fk, skipped) = append_sample(&ctx, 0, sample, &mut factors)?;
+                self.skipped += skipped;
+                let values = Values {
+                    layout: self.layout,
+                    samples: vec![SampleState::new(self.prior, self.prior * fk)],
+                };
+                FactorGraph::new(values, factors, None, self.pipe.clone(), self.dt)?
+            }
+            Some(mut w) => {
+                let i = w.len();
+                let mut new = Vec::new();
+                let res = append_sample(&ctx, i, sample, &mut new);
+                let (fk, skipped) = match res {
+                    Ok(v) => v,
+                    Err(e) => {
+                        self.window = Some(w);
+                        return Err(e);
+                    }
+                };
+                self.skipped += skipped;
+                let (values, factors, _) = w.parts_mut();
+                // warm start: the previous sample is already an estimate, so
+                // no IMU re-seeding at a switch (pass "no switch")
+                let next = predict(&mut values.samples[i - 1], sample.anchored, sample, &fk);
+                values.samples.push(next);
+                factors.extend(new);
+                w
+            }
+        })
     }
 
     /// Replace sample 0 of the window by a Gaussian prior on sample 1
@@ -355,5 +339,61 @@ impl FixedLag {
         *factors = keep;
         self.offset += 1;
         Ok(())
+    }
+}
+
+/// The solved window of one update, as the consider step reads it.
+struct Window<'a> {
+    graph: &'a FactorGraph,
+    /// The window's estimate.
+    values: &'a Values,
+    /// The factor of its information matrix at `values`.
+    chol: &'a BlockCholesky,
+    pipe: Option<&'a Pipe>,
+    /// Global index of the window's first sample.
+    offset: usize,
+}
+
+impl ConsiderState {
+    /// Reassemble the window's `G = Jᵀ ∂r̃/∂p` at the new estimate and add
+    /// the newest sample's consider covariance `Σ_k σ_k² s_k s_kᵀ` to `est`
+    /// ([`FixedLag::with_consider`]); `d` is the block size.
+    fn add_covariance(&mut self, at: &Window<'_>, d: usize, est: &mut Estimate) {
+        let n = at.graph.len();
+        let p = self.model.len();
+        let mut grown = DMatrix::zeros(n * d, p);
+        self.model.accumulate(
+            at.graph.factors(),
+            at.values,
+            at.pipe,
+            at.offset,
+            &mut grown,
+        );
+        self.window = grown;
+        // the newest poses' rows of H⁻¹ (12 solves, by symmetry its
+        // columns), then s = (H⁻¹)_{newest, :} G for every parameter
+        let o = (n - 1) * d;
+        let mut rows = DMatrix::zeros(n * d, 12);
+        let mut col = vec![0.0; n * d];
+        for r in 0..12 {
+            col.fill(0.0);
+            col[o + r] = 1.0;
+            at.chol.solve_in_place(&mut col);
+            rows.column_mut(r).copy_from_slice(&col);
+        }
+        let mut g = self.window.clone();
+        for k in 0..p {
+            for r in 0..d {
+                g[(r, k)] += self.prior[(r, k)];
+            }
+        }
+        let sens = rows.transpose() * g;
+        for k in 0..p {
+            let s2 = self.model.sigma(k).powi(2);
+            let b = nalgebra::Vector6::from_fn(|r, _| sens[(r, k)]);
+            let t = nalgebra::Vector6::from_fn(|r, _| sens[(6 + r, k)]);
+            est.cov_bottom += b * b.transpose() * s2;
+            est.cov_top += t * t.transpose() * s2;
+        }
     }
 }

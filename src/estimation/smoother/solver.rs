@@ -31,11 +31,28 @@
 //!
 //! or when `max_iterations` steps were taken, or `λ` exceeds `max_lambda`
 //! (no decrease possible: a minimum to working precision).
+//!
+//! The optimiser sees its problem through [`LeastSquares`] (sample count,
+//! block size, cost, linearisation); [`super::graph::FactorGraph`]
+//! implements it, so this module does not depend on the graph.
 
-use super::SmootherError;
 use super::block::{BlockCholesky, BlockSystem};
-use super::graph::FactorGraph;
+use super::error::SmootherError;
 use super::variables::Values;
+
+/// What [`levenberg_marquardt`] needs of a problem: `N` samples of `d`
+/// tangent dimensions each, whose normal equations are block-tridiagonal.
+pub trait LeastSquares {
+    /// Number of samples `N`.
+    fn samples(&self) -> usize;
+    /// Tangent dimension `d` of one sample's block.
+    fn block_dim(&self) -> usize;
+    /// Total cost `Σ ρ(‖r̃‖)` at `values`.
+    fn cost(&self, values: &Values) -> Result<f64, SmootherError>;
+    /// Assemble `H` and `g` at `values` into `sys` (of `N` blocks of size
+    /// `d`); returns the cost.
+    fn linearize(&self, values: &Values, sys: &mut BlockSystem) -> Result<f64, SmootherError>;
+}
 
 /// Options of the optimiser.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -137,16 +154,16 @@ pub struct LmReport {
     pub cost_history: Vec<f64>,
 }
 
-/// Minimise the graph's cost from `start` (module docs).
-pub fn levenberg_marquardt(
-    graph: &FactorGraph,
+/// Minimise the problem's cost from `start` (module docs).
+pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
+    problem: &P,
     start: Values,
     opts: &LmOptions,
 ) -> Result<LmReport, SmootherError> {
     opts.validate()?;
-    let mut sys = BlockSystem::zeros(graph.len(), graph.layout().dim());
+    let mut sys = BlockSystem::zeros(problem.samples(), problem.block_dim());
     let mut x = start;
-    let mut cost = graph.linearize(&x, &mut sys)?;
+    let mut cost = problem.linearize(&x, &mut sys)?;
     let initial_cost = cost;
     let mut history = vec![cost];
     if !cost.is_finite() {
@@ -189,7 +206,7 @@ pub fn levenberg_marquardt(
                 }
                 chol.solve_in_place(&mut delta);
                 if let Some(cand) = x.retract(&delta) {
-                    let c = graph.cost(&cand)?;
+                    let c = problem.cost(&cand)?;
                     if c.is_finite() && c <= cost {
                         lambda = if lambda < 1e-9 { 0.0 } else { lambda / 10.0 };
                         break (cand, c);
@@ -231,6 +248,6 @@ pub fn levenberg_marquardt(
                 cost_history: history,
             });
         }
-        cost = graph.linearize(&x, &mut sys)?;
+        cost = problem.linearize(&x, &mut sys)?;
     }
 }

@@ -1,0 +1,121 @@
+//! JSON export and import of the exact factor graph.
+//!
+//! [`to_json`] writes every variable with its initial value, every factor
+//! with its type, keys, measurement, noise and robust kernel, and (given a
+//! [`super::Solution`]) the optimised values; [`from_json`] rebuilds the same
+//! [`super::FactorGraph`]. Units SI, quaternions `[w, x, y, z]`, **tangent order
+//! rotation first** `[rx, ry, rz, tx, ty, tz]` (GTSAM `Pose3`'s order) for
+//! every sigma and covariance.
+//!
+//! # Schema (version 1)
+//!
+//! ```text
+//! {
+//!   "format": "kresling-factor-graph", "version": 1,
+//!   "conventions": {...},               informative strings (tangent order, chart, ...)
+//!   "dt": f64, "samples": N, "gyro_bias": bool,   true: bias variables g, h (gyro or AHRS biases)
+//!   "pipe": null | {"radius": f64, "start": [x,y,z], "tangent": [..], "normal": [..],
+//!                   "segments": [{"type": "straight", "length": f64}
+//!                              | {"type": "bend", "radius": f64, "angle": f64, "plane_angle": f64}]},
+//!   "variables": [{"key": "b0", "symbol": u64, "type": "Pose3" | "Vector3",
+//!                  "initial": POSE | [x,y,z]}],
+//!   "factors":   [FACTOR],
+//!   "marginal_prior": null | MARGINAL,   fixed-lag windows only
+//!   "optimized": null | {"iterations": n, "initial_cost": f64, "final_cost": f64,
+//!                        "termination": str, "values": [{"key": "b0", "value": POSE | [x,y,z]}]}
+//! }
+//! POSE   = {"position": [x,y,z], "quaternion": [w,x,y,z]}
+//! NOISE  = {"type": "diagonal", "sigmas": [..]}
+//!        | {"type": "gaussian", "covariance": [[..] x m] (row-major), "sigmas": √diag}
+//! ROBUST = null | {"type": "huber", "k": f64} | {"type": "cauchy", "k": f64}
+//! ```
+//!
+//! Keys are GTSAM symbols (see [`super::variables`]): `b<i>` = `B(i)`,
+//! `t<i>` = `T(i)`, `g<i>` = `G_b(i)`, `h<i>` = `G_t(i)`, `u<i>`, `v<i>`,
+//! `w<i>` = the tendon walks `W_0(i)`, `W_1(i)`, `W_2(i)` (`"walk_sections"`
+//! of them per sample; `PriorFactorVector3` / `BetweenFactorVector3` on them
+//! are the walk's zero start and random walk); `"symbol"` is the
+//! integer `gtsam.symbol(c, i)`. Every factor is
+//! `{"type": .., "keys": [..], "measurement": .., "noise": NOISE, "robust": ROBUST}`:
+//!
+//! | `type` | keys | measurement | residual | rebuild in GTSAM |
+//! |---|---|---|---|---|
+//! | `PriorFactorPose3` | `[x]` | POSE | `Logmap(Z⁻¹X)` | `PriorFactorPose3` |
+//! | `BetweenFactorPose3` (+ `"role"`: `pcc_coupling`/`anchor`) | `[xi, xj]` | POSE | `Logmap(Z⁻¹ Xi⁻¹ Xj)` | `BetweenFactorPose3` |
+//! | `PoseRotationPrior` | `[x]` | `{"quaternion"}` | `Rot3::Logmap(R_Z⁻¹ R)` (3) | the `"gtsam"` field: a `PriorFactorPose3` (below) |
+//! | `WalkCouplingFactor` | `[b_i, t_i, u_i, v_i, w_i]` (a walk per section) | `{"tendons": [[l1,l2,l3]..], "sections": [SECTION..]}` (the model file's section fields) | `Logmap(FK(u + w)⁻¹ B⁻¹ T)` (6) | `CustomFactor` (PCC forward kinematics) |
+//! | `AhrsRotationFactor` | `[x, g]` | `{"quaternion"}` | `Rot3::Logmap(Exp(b) R R_Zᵀ)` (3, world axes; `g` the AHRS bias) | `CustomFactor` |
+//! | `GyroRotationFactor` | `[x_{i−1}, x_i, g_{i−1}]` | `{"omega": [..], "dt"}` | `Rot3::Logmap(Exp((ω−b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | `CustomFactor` |
+//! | `PriorFactorVector3` | `[g]` | `[x,y,z]` | `b − Z` | `PriorFactorVector` (3-d) |
+//! | `BetweenFactorVector3` | `[g_{i−1}, g_i]` | `[0,0,0]` | `b_i − b_{i−1} − Z` | `BetweenFactorVector` (3-d) |
+//! | `WallDistanceFactor` | `[x]` | `{"distance"}` | `‖p − c(p)‖ − distance` (1), `c` the closest centreline point of `"pipe"` | `CustomFactor` |
+//!
+//! The robust kernel wraps the noise: `noiseModel.Robust.Create(
+//! mEstimator.Huber.Create(k), base)` (or `Cauchy`); GTSAM's Huber and
+//! Cauchy losses are those of [`super::robust`].
+//!
+//! **Rotation-only factors.** GTSAM's C++ `PoseRotationPrior<Pose3>` has
+//! exactly this error but approximates its Jacobian by `[I 0]`, and it is
+//! not in the Python wrapper. Each exported `PoseRotationPrior` therefore
+//! also carries `"gtsam": {"type": "PriorFactorPose3", "measurement": POSE,
+//! "sigmas": [σr.., 1e6, 1e6, 1e6]}`: a pose prior with the measured
+//! rotation, the variable's initial position and translation sigmas of
+//! 10⁶ m. Its rotation rows are exactly `Log(R_Z⁻¹R)` with Jacobian
+//! `[J_r⁻¹, 0]` (the top blocks of `Pose3::LogmapDerivative`), and its
+//! translation rows add at most `(Δp/10⁶)²` ≈ 10⁻¹⁴ to the cost, so the
+//! optimum and marginals agree with this crate's to that precision.
+//!
+//! **Same optimum.** Every residual above is GTSAM's own (`Pose3::Logmap`
+//! of the error, rotation first; see [`super::factors`]) when GTSAM is built
+//! with `GTSAM_POSE3_EXPMAP=ON` and `GTSAM_ROT3_EXPMAP=ON` (the Expmap
+//! charts; check `gtsam/config.h`), so the cost function is identical. This crate steps with the product retraction
+//! `(R Exp φ, p + R ρ)`, GTSAM with `X · Exp(ξ)`; both have the same
+//! differential at `ξ = 0`, so the two solvers have the same stationary
+//! points, the same Gauss–Newton information at the optimum and hence the
+//! same marginal covariances.
+//!
+//! **Marginal prior** (fixed-lag windows): `{"type": "MarginalPrior",
+//! "keys": [sample 0's keys, block order], "linearization_point": [POSE, POSE,
+//! ([x,y,z], [x,y,z])], "information": [[..] x d], "gradient": [..]}`, cost
+//! `½δᵀHδ + gᵀδ` with `δ` the product local coordinates at the
+//! linearisation point. GTSAM: `LinearContainerFactor(HessianFactor(keys,
+//! H, −g, 0), linearization_point)` (whose chart equals this one to first
+//! order).
+//!
+//! Python sketch of a rebuild:
+//!
+//! ```text
+//! pose = lambda m: gtsam.Pose3(gtsam.Rot3.Quaternion(*m["quaternion"]), np.array(m["position"]))
+//! def noise(f):
+//!     n = f["noise"]
+//!     base = (gtsam.noiseModel.Diagonal.Sigmas(np.array(n["sigmas"])) if n["type"] == "diagonal"
+//!             else gtsam.noiseModel.Gaussian.Covariance(np.array(n["covariance"])))
+//!     r = f["robust"]
+//!     if r is None: return base
+//!     k = (gtsam.noiseModel.mEstimator.Huber if r["type"] == "huber" else gtsam.noiseModel.mEstimator.Cauchy)
+//!     return gtsam.noiseModel.Robust.Create(k.Create(r["k"]), base)
+//! sym = {v["key"]: v["symbol"] for v in d["variables"]}
+//! for f in d["factors"]:
+//!     k = [sym[s] for s in f["keys"]]
+//!     if f["type"] == "PriorFactorPose3":   g.add(gtsam.PriorFactorPose3(k[0], pose(f["measurement"]), noise(f)))
+//!     if f["type"] == "BetweenFactorPose3": g.add(gtsam.BetweenFactorPose3(k[0], k[1], pose(f["measurement"]), noise(f)))
+//!     if f["type"] == "PoseRotationPrior":
+//!         e = f["gtsam"]; base = gtsam.noiseModel.Diagonal.Sigmas(np.array(e["sigmas"]))
+//!         g.add(gtsam.PriorFactorPose3(k[0], pose(e["measurement"]), robustify(base, f["robust"])))
+//!     ...
+//! ```
+//!
+//! Layout of this module: the serde types of the schema in `schema`; the
+//! conversions of poses, noise, kernels, values and the pipe in `convert`;
+//! [`to_json`] in `write`; [`from_json`] in `read`, with the factors read
+//! back in `read_factor`.
+
+mod convert;
+mod read;
+mod read_factor;
+mod schema;
+mod write;
+
+pub use read::{Imported, from_json};
+pub use schema::{FORMAT, VERSION};
+pub use write::to_json;
