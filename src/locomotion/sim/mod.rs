@@ -1,0 +1,230 @@
+//! The co-simulation loop: gait → shape → contact → halt / switch.
+//!
+//! Each cycle moves the tendon lengths toward its targets sample by sample.
+//! At every sample the body's capsules go to the contact model. A cycle
+//! halts when a *new* contact is made by a body that may halt it (the free
+//! end disk for [`Bodies::Tip`], any body for [`Bodies::Whole`]):
+//!
+//! * a body that touches at the start of a cycle (the disk that just
+//!   anchored, a disk that starts at the wall) is *disarmed*: it cannot halt
+//!   the cycle until it has left the wall by more than `rearm`, or unless it
+//!   pushes deeper into the wall than `tolerance` beyond
+//!   `min(starting depth, tolerance)` (so no depth ever exceeds
+//!   2 · `tolerance`, however many cycles a body stays at the wall);
+//! * every other body is armed, and halts the cycle at its first contact.
+//!
+//! With `refine`, the halting configuration is bisected on the interpolation
+//! parameter between the last free sample and the touching one, to the
+//! first touching configuration (to 1e-7 of the cycle). The free disk then
+//! anchors there, the other disk is released, and the mode flips. A cycle
+//! that completes without contact flips the mode too. This is what keeps the
+//! robot climbing after its first contact (the seed code froze there).
+//!
+//! # Files
+//! - `mod.rs`: the setup, the records of a run ([`Sample`], [`Event`],
+//!   [`CycleOutcome`], [`Run`]) and [`simulate`];
+//! - [`actuator`]: the truth's actuator error ([`Actuator`]);
+//! - `steps.rs`: the steps of the loop (evaluate a configuration, the halting
+//!   rule, advance one sample, bisect, record, switch) on the run's mutable
+//!   state;
+//! - [`steer`]: steering a cycle's target along a known centreline
+//!   ([`steer_target`]).
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::config::model::RobotModel;
+use crate::contact::{ContactError, ContactModel};
+use crate::kinematics::Tendons;
+use crate::locomotion::body::BodyLayout;
+use crate::locomotion::gait::{Bodies, End, Gait};
+
+pub mod actuator;
+pub mod steer;
+mod steps;
+
+pub use actuator::Actuator;
+pub use steer::steer_target;
+
+use steps::{Evaluator, RunState};
+
+/// Contact rule options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rule {
+    /// Which bodies may halt a cycle.
+    pub bodies: Bodies,
+    /// Bisect to the touching configuration.
+    pub refine: bool,
+    /// Extra penetration (m) a disarmed body may build before it halts.
+    pub tolerance: f64,
+    /// Clearance (m) a disarmed body must reach before it is armed again
+    /// (hysteresis against actuator jitter at the wall).
+    pub rearm: f64,
+}
+
+/// Everything the loop needs.
+#[derive(Debug, Clone)]
+pub struct Setup<'a> {
+    /// The robot that moves: the truth model (the nominal one when the
+    /// scene has no `[truth]`).
+    pub model: &'a RobotModel,
+    /// Actuator error of the truth, if any.
+    pub actuator: Option<Actuator>,
+    /// The gait.
+    pub gait: &'a Gait,
+    /// Contact rule.
+    pub rule: Rule,
+    /// Initial pose of the bottom disk.
+    pub initial: Isometry3<f64>,
+    /// Initial tendon lengths.
+    pub initial_tendons: Vec<Tendons>,
+    /// Steer along a known pipe centreline: the pipe and the nominal model
+    /// the planner uses (see [`steer_target`]).
+    pub steer: Option<(&'a crate::geometry::pipe::Pipe, &'a RobotModel)>,
+    /// Origin and unit axis that define "height".
+    pub height_origin: Point3<f64>,
+    /// Unit axis of "height" (the pipe's axis at its start).
+    pub height_axis: Vector3<f64>,
+}
+
+/// One recorded sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Sample index (0 = initial state).
+    pub index: usize,
+    /// Time (s).
+    pub time: f64,
+    /// Cycle (1-based; 0 for the initial state).
+    pub cycle: usize,
+    /// Interpolation parameter within the cycle.
+    pub param: f64,
+    /// Anchored end during this sample.
+    pub anchored: End,
+    /// True tendon lengths, what the robot did (m).
+    pub tendons: Vec<Tendons>,
+    /// Commanded tendon lengths, what the estimators know (m).
+    pub commanded: Vec<Tendons>,
+    /// Bottom disk pose.
+    pub bottom: Isometry3<f64>,
+    /// Top disk pose.
+    pub top: Isometry3<f64>,
+    /// Clearance of every body (m), body order.
+    pub clearances: Vec<f64>,
+    /// Largest penetration of any body (m).
+    pub penetration: f64,
+    /// Smallest clearance and its body.
+    pub min_clearance: (f64, usize),
+    /// True when any body touches the wall.
+    pub contact: bool,
+    /// True when this sample halted its cycle.
+    pub halted: bool,
+}
+
+/// What happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// A body started touching the wall.
+    ContactStart,
+    /// A body stopped touching.
+    ContactEnd,
+    /// A new contact halted the cycle.
+    Halt,
+    /// A cycle ended (halted or complete) and the anchored end flipped.
+    Switch,
+}
+
+impl EventKind {
+    /// Name in `events.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::ContactStart => "contact_start",
+            EventKind::ContactEnd => "contact_end",
+            EventKind::Halt => "halt",
+            EventKind::Switch => "switch",
+        }
+    }
+}
+
+/// One event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Sample at which it happened.
+    pub sample: usize,
+    /// Cycle (1-based).
+    pub cycle: usize,
+    /// What.
+    pub kind: EventKind,
+    /// The body concerned, if any.
+    pub link: Option<usize>,
+    /// Free text (e.g. "bottom → top").
+    pub detail: String,
+}
+
+/// Per-cycle outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleOutcome {
+    /// Cycle (1-based).
+    pub cycle: usize,
+    /// Anchored end during the cycle.
+    pub anchored: End,
+    /// Halted by contact (else completed).
+    pub halted: bool,
+    /// Body that halted it.
+    pub halt_link: Option<usize>,
+    /// Last sample of the cycle.
+    pub last_sample: usize,
+    /// Parameter reached.
+    pub param: f64,
+    /// The new anchor pose after the switch (the cycle base).
+    pub new_anchor: Isometry3<f64>,
+}
+
+/// A whole run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Body ids.
+    pub layout: BodyLayout,
+    /// Every recorded sample.
+    pub samples: Vec<Sample>,
+    /// Every event.
+    pub events: Vec<Event>,
+    /// Every cycle's outcome.
+    pub cycles: Vec<CycleOutcome>,
+    /// Contact evaluations performed (samples + bisection steps).
+    pub evaluations: usize,
+}
+
+impl Run {
+    /// Height of a point along the setup's axis.
+    pub fn height(setup: &Setup<'_>, p: &Isometry3<f64>) -> f64 {
+        (Point3::from(p.translation.vector) - setup.height_origin).dot(&setup.height_axis)
+    }
+}
+
+/// Run the gait against a contact model. `progress(done, total)` is called
+/// once per cycle.
+pub fn simulate(
+    setup: &Setup<'_>,
+    contact: &mut dyn ContactModel,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<Run, ContactError> {
+    let model = setup.model;
+    let layout = BodyLayout::new(model);
+    let mut ev = Evaluator::new(model, setup.gait.profile, contact, layout.len());
+    let mut run = RunState::start(setup, &mut ev)?;
+    let total = setup.gait.cycles.len();
+    for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
+        let cycle = ci + 1;
+        let Some(end) = run.cycle(setup, &layout, &mut ev, cycle, cyc)? else {
+            continue;
+        };
+        run.switch(setup.gait.profile, cycle, end);
+        progress(cycle, total);
+    }
+    Ok(Run {
+        layout,
+        samples: run.samples,
+        events: run.events,
+        cycles: run.cycles,
+        evaluations: ev.evaluations,
+    })
+}
