@@ -18,6 +18,7 @@ fn section(r: f64, l: f64) -> SectionModel {
         rest_lengths: [0.05; 3],
         links: 4,
         length_scale: 1.0,
+        dynamics: Default::default(),
     }
 }
 

@@ -777,6 +777,7 @@ fn bad_input_is_reported_not_panicked() {
         name: "empty".into(),
         description: String::new(),
         sections: Vec::new(),
+        base_mass: None,
     };
     let bare = vec![GraphSample::new(End::Bottom, Vec::new()); 3];
     assert!(build_graph(&empty, &bare, c.dt, &id, &cfg, None).is_err());

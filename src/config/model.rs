@@ -11,7 +11,19 @@
 //! rest_lengths  = [0.045, 0.045, 0.045]  # (m), inside the range
 //! links         = 10           # link bodies for contact and drawing
 //! length_scale  = 1.0          # optional: arc length / mean tendon length
+//! # optional, for the dynamic contact model (defaults in [`SectionDynamics`]):
+//! mass              = 0.002    # the chamber (kg), spread along the arc
+//! disk_mass         = 0.005    # the section's end disk = its rigid link (kg)
+//! bending_stiffness = 2.0e-3   # EI (N·m²)
+//! axial_stiffness   = 15.0     # EA (N)
+//! torsional_stiffness = 1.54e-3  # GJ (N·m²), default EI/(1 + ν), ν = 0.3
+//! damping_ratio     = 0.3      # of the first bending mode
+//! tendon_force_limit = 5.0     # N, caps the joint springs (default: none)
+//! dynamic_links     = 4        # rapier link bodies of the arc in the dynamic model
 //! ```
+//!
+//! A model may also give `base_mass` (kg, the bottom disk; default: the first
+//! section's `disk_mass`).
 
 use std::path::Path;
 
@@ -40,6 +52,75 @@ pub struct SectionModel {
     /// the truth model of a scene may scale it). Optional in files.
     #[serde(default = "one")]
     pub length_scale: f64,
+    /// Mass, stiffness and damping for the dynamic contact model (optional
+    /// in files; [`SectionDynamics::default`]).
+    #[serde(default)]
+    pub dynamics: SectionDynamics,
+}
+
+/// The physical parameters of one section that only the dynamic contact
+/// model uses (a pseudo-rigid-body chain in rapier: `contact::dynamic`).
+///
+/// The defaults are a design estimate for a ~50 mm Kresling chamber of
+/// 0.25 mm polyester sheet, circumscribed radius 16 mm (the chamber of
+/// `models/kresling-3.toml`), not a measurement:
+/// * `mass` 2 g: folded sheet area ≈ 1.3 × the lateral area
+///   2π · 16 mm · 45 mm = 4.5·10⁻³ m², times 0.25 mm, times PET's density
+///   1390 kg/m³ ≈ 2.0 g;
+/// * `disk_mass` 5 g: a printed PLA disk ∅32 × 8 mm at ≈ 50 % infill
+///   (≈ 4 g) plus an IMU board (≈ 1 g);
+/// * `axial_stiffness` EA = 15 N: a chamber spring rate EA/s ≈ 0.33 N/mm at
+///   s = 45 mm;
+/// * `bending_stiffness` EI = 2·10⁻³ N·m²: the thin-walled-tube relation
+///   EI = EA·r²/2 with r = 16 mm gives 1.9·10⁻³;
+/// * `torsional_stiffness` GJ = EI/(1 + ν), ν = 0.3 (thin isotropic tube:
+///   J = 2I, G = E/(2(1 + ν)));
+/// * `damping_ratio` 0.3, of the robot's first bending mode (stiffness-
+///   proportional damping, `contact::dynamic::chain`; a viscoelastic polymer
+///   sheet; an assumption);
+/// * `links` 4 rapier bodies per arc: the cantilever tip deflection of the
+///   discrete chain is within 0.25 % of Euler–Bernoulli at 4 links
+///   (`tests/dynamic.rs`), and the cost of rapier's multibody grows with the
+///   square of its degrees of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionDynamics {
+    /// Chamber mass (kg), spread uniformly along the arc.
+    pub mass: f64,
+    /// Mass of the section's end disk, its rigid link (kg).
+    pub disk_mass: f64,
+    /// Bending stiffness EI (N·m²).
+    pub bending_stiffness: f64,
+    /// Axial stiffness EA (N).
+    pub axial_stiffness: f64,
+    /// Torsional stiffness GJ (N·m²).
+    pub torsional_stiffness: f64,
+    /// Damping ratio of the first bending mode (dimensionless; stiffness-
+    /// proportional damping of every joint).
+    pub damping_ratio: f64,
+    /// Largest tendon force (N); caps the joint springs. `None`: no cap.
+    pub tendon_force_limit: Option<f64>,
+    /// Rapier link bodies of the arc in the dynamic model.
+    pub links: usize,
+}
+
+/// Poisson's ratio behind the default torsional stiffness.
+pub const DEFAULT_POISSON: f64 = 0.3;
+
+impl Default for SectionDynamics {
+    fn default() -> Self {
+        let ei = 2.0e-3;
+        Self {
+            mass: 0.002,
+            disk_mass: 0.005,
+            bending_stiffness: ei,
+            axial_stiffness: 15.0,
+            torsional_stiffness: ei / (1.0 + DEFAULT_POISSON),
+            damping_ratio: 0.3,
+            tendon_force_limit: None,
+            links: 4,
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -65,6 +146,10 @@ pub struct RobotModel {
     pub description: String,
     /// Sections, bottom to top.
     pub sections: Vec<SectionModel>,
+    /// Mass of the bottom disk (kg; dynamic model). `None`: the first
+    /// section's `disk_mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_mass: Option<f64>,
 }
 
 impl RobotModel {
@@ -92,6 +177,24 @@ impl RobotModel {
     /// Rest lengths of every section.
     pub fn rest(&self) -> Vec<Tendons> {
         self.sections.iter().map(|s| s.rest_lengths).collect()
+    }
+
+    /// Mass of the bottom disk (kg): `base_mass`, else the first section's
+    /// `disk_mass`.
+    pub fn base_disk_mass(&self) -> f64 {
+        self.base_mass
+            .unwrap_or_else(|| self.sections.first().map_or(0.0, |s| s.dynamics.disk_mass))
+    }
+
+    /// Total mass of the robot (kg): the bottom disk, every chamber and
+    /// every end disk.
+    pub fn total_mass(&self) -> f64 {
+        self.base_disk_mass()
+            + self
+                .sections
+                .iter()
+                .map(|s| s.dynamics.mass + s.dynamics.disk_mass)
+                .sum::<f64>()
     }
 
     /// Largest body radius of any section (m).
@@ -140,6 +243,11 @@ impl RobotModel {
 fn read_model(t: &Table<'_>) -> Option<RobotModel> {
     let name = t.str("name").map(str::to_string);
     let description = t.opt_str("description").unwrap_or("").to_string();
+    let base_mass = if t.has("base_mass") {
+        t.opt_f64_min("base_mass", false).map(Some)
+    } else {
+        Some(None)
+    };
     let sections = t.tables("sections");
     let mut out = Vec::new();
     let mut ok = true;
@@ -163,6 +271,7 @@ fn read_model(t: &Table<'_>) -> Option<RobotModel> {
             name: name?,
             description,
             sections: out,
+            base_mass: base_mass?,
         })
     } else {
         None
@@ -222,6 +331,7 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
     }
     let rest =
         rest.filter(|r| range.is_some_and(|[lo, hi]| r.iter().all(|x| *x >= lo && *x <= hi)));
+    let dynamics = read_dynamics(t);
     Some(SectionModel {
         tendon_radius: tendon_radius?,
         link_length: link_length?,
@@ -230,5 +340,74 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
         rest_lengths: rest?,
         links: links?,
         length_scale: length_scale?,
+        dynamics: dynamics?,
     })
 }
+
+/// An optional float with a default, `> 0` (`strict`) or `≥ 0`.
+fn or_default(t: &Table<'_>, key: &'static str, default: f64, strict: bool) -> Option<f64> {
+    if t.has(key) {
+        t.opt_f64_min(key, strict)
+    } else {
+        Some(default)
+    }
+}
+
+/// The dynamic model's fields of a section (all optional).
+fn read_dynamics(t: &Table<'_>) -> Option<SectionDynamics> {
+    let d = SectionDynamics::default();
+    let mass = or_default(t, "mass", d.mass, true);
+    let disk_mass = or_default(t, "disk_mass", d.disk_mass, true);
+    let ei = or_default(t, "bending_stiffness", d.bending_stiffness, true);
+    let ea = or_default(t, "axial_stiffness", d.axial_stiffness, true);
+    let gj = match ei {
+        Some(ei) => or_default(t, "torsional_stiffness", ei / (1.0 + DEFAULT_POISSON), true),
+        None => t.opt_f64_min("torsional_stiffness", true),
+    };
+    let zeta = or_default(t, "damping_ratio", d.damping_ratio, false);
+    if let Some(z) = zeta
+        && z > 10.0
+    {
+        t.problem(
+            "damping_ratio",
+            z.to_string(),
+            "must be at most 10 (the first bending mode damped ten times critically)",
+        );
+    }
+    let limit = if t.has("tendon_force_limit") {
+        t.opt_f64_min("tendon_force_limit", true).map(Some)
+    } else {
+        Some(None)
+    };
+    let links = if t.has("dynamic_links") {
+        match t.opt_usize("dynamic_links") {
+            Some(n) if (1..=MAX_DYNAMIC_LINKS).contains(&n) => Some(n),
+            Some(n) => {
+                t.problem(
+                    "dynamic_links",
+                    n.to_string(),
+                    format!("must be 1 to {MAX_DYNAMIC_LINKS}"),
+                );
+                None
+            }
+            None => None,
+        }
+    } else {
+        Some(d.links)
+    };
+    Some(SectionDynamics {
+        mass: mass?,
+        disk_mass: disk_mass?,
+        bending_stiffness: ei?,
+        axial_stiffness: ea?,
+        torsional_stiffness: gj?,
+        damping_ratio: zeta.filter(|z| *z <= 10.0)?,
+        tendon_force_limit: limit?,
+        links: links?,
+    })
+}
+
+/// Largest `dynamic_links` of a section: rapier's multibody solves a dense
+/// system in the chain's degrees of freedom (4 per link), so its cost grows
+/// with their square per body.
+pub const MAX_DYNAMIC_LINKS: usize = 40;

@@ -7,6 +7,7 @@
 //!   triangle-mesh wall.
 
 pub mod analytic;
+pub mod dynamic;
 pub mod physics;
 
 pub use physics::{Capsule, LinkContact};

@@ -1,0 +1,547 @@
+//! The rapier side of the dynamic model: the [`PrbChain`] as one multibody
+//! of dynamic rigid bodies inside a static wall mesh, with gravity, the
+//! joint springs pulling toward the PCC targets, and Coulomb friction.
+//!
+//! # Configuration (rapier3d-f64 0.36)
+//! * **One multibody, free root.** Reduced coordinates: the joints cannot
+//!   drift apart, and rapier integrates the joint springs **implicitly**
+//!   (`MultibodyJoint::set_spring`: backward Euler, `dt²·k` on the mass
+//!   matrix diagonal), so a stiff spring on a light link is stable at any
+//!   step. Impulse joints with position motors were tried first: their
+//!   projected Gauss–Seidel solve does not converge on a 30-link chain (the
+//!   static cantilever deflection came out 2–5× off beam theory, depending
+//!   on the iteration count), so they are not used. The joint damping is
+//!   the multibody's per-coordinate viscous damping (also implicit).
+//! * **Bodies never sleep** (`can_sleep(false)`): a resting robot would
+//!   otherwise freeze, and a sleeping body does not feel its targets move.
+//! * **Link–link contacts are off** (collision groups: links only meet the
+//!   wall). Neighbouring capsules overlap by design.
+//! * **Coulomb friction per contact point** (`FrictionModel::Coulomb`): the
+//!   simplified model solves one friction row per manifold, which would not
+//!   give a force per point to check `|F_t| ≤ μ F_n` against.
+//! * **No contact recycling**: rapier reuses a pair's contact points until
+//!   the pair has moved 5 cm (`contact_recycle_distance`), which freezes the
+//!   contact anchors of a rolling or sliding link (a cylinder on a slope did
+//!   not roll); every step recomputes them here.
+//! * **Forces** come from the solver's contact impulses (`ContactData::
+//!   impulse`, `tangent_impulse`, total over the step) divided by `dt`.
+//! * **Solver**: `num_solver_iterations` substeps (default 1: the multibody
+//!   mass matrix is rebuilt and factorised at every substep, the dominant
+//!   cost), `num_internal_pgs_iterations` Gauss–Seidel sweeps per substep for
+//!   the contacts (default 1: more sweeps made a body at 97 % of the
+//!   friction limit creep down a slope, `tests/dynamic.rs`).
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::dynamics::{
+    FrictionModel, GenericJointBuilder, IntegrationParameters, JointAxesMask, MultibodyJointHandle,
+    RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
+};
+use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::parry::mass_properties::MassProperties;
+use rapier3d_f64::pipeline::PhysicsWorld;
+
+use super::chain::{JointTarget, PrbChain};
+use crate::geometry::pipe::TriMesh;
+
+/// Settings of the dynamic world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicOptions {
+    /// Rapier step (s).
+    pub dt: f64,
+    /// Coulomb friction coefficient of the wall and the body (combined: μ).
+    pub friction: f64,
+    /// Gravity (m/s², world frame).
+    pub gravity: Vector3<f64>,
+    /// Distance within which contacts are generated ahead of touching (m).
+    pub prediction_distance: f64,
+    /// Substeps per step (rapier's `num_solver_iterations`).
+    pub substeps: usize,
+    /// Gauss–Seidel sweeps per substep.
+    pub sweeps: usize,
+}
+
+impl Default for DynamicOptions {
+    fn default() -> Self {
+        Self {
+            dt: 0.002,
+            friction: 0.5,
+            gravity: Vector3::new(0.0, 0.0, -9.80665),
+            prediction_distance: 1e-3,
+            substeps: 1,
+            sweeps: 1,
+        }
+    }
+}
+
+/// A failure building the world.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicError {
+    /// An option breaks its rule.
+    #[error("dynamic contact: {field} = {value}: {rule}")]
+    InvalidOption {
+        /// Option name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// Rapier rejected the wall mesh.
+    #[error("dynamic contact: the wall mesh: {0}")]
+    Mesh(String),
+    /// Targets of the wrong length.
+    #[error("dynamic contact: {got} joint targets for {expected} joints")]
+    Targets {
+        /// Joints.
+        expected: usize,
+        /// Targets given.
+        got: usize,
+    },
+}
+
+/// Wall contact of one body after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BodyForce {
+    /// Normal force of the wall on the body (N, ≥ 0).
+    pub normal: f64,
+    /// Friction force magnitude (N).
+    pub friction: f64,
+    /// Speed of the body's material point at the contact, tangent to the
+    /// wall (m/s); 0 without contact.
+    pub slip_speed: f64,
+    /// The wall pushes on the body (normal force > 0).
+    pub contact: bool,
+    /// Deepest penetration into the wall (m, ≥ 0).
+    pub penetration: f64,
+    /// Force-weighted contact point (world, m); the body origin without contact.
+    pub point: Point3<f64>,
+    /// Total wall force on the body (world, N): normal plus friction.
+    pub force: Vector3<f64>,
+    /// Largest friction-to-normal ratio of the body's contact points
+    /// (|F_t|/(μ F_n) ≤ 1 for Coulomb's law; 0 without contact).
+    pub coulomb_ratio: f64,
+}
+
+/// One body and its colliders.
+#[derive(Debug, Clone)]
+struct Body {
+    handle: RigidBodyHandle,
+    colliders: Vec<ColliderHandle>,
+}
+
+/// The dynamic world: the chain in rapier.
+pub struct DynamicWorld {
+    world: PhysicsWorld,
+    chain: PrbChain,
+    bodies: Vec<Body>,
+    joints: Vec<MultibodyJointHandle>,
+    wall: ColliderHandle,
+    opts: DynamicOptions,
+}
+
+impl std::fmt::Debug for DynamicWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DynamicWorld")
+            .field("bodies", &self.bodies.len())
+            .field("opts", &self.opts)
+            .finish()
+    }
+}
+
+// nalgebra ↔ glam (rapier 0.36's math types), only here and in
+// `contact::physics`.
+fn v_to(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+fn v_from(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+fn pose_to(p: &Isometry3<f64>) -> Pose {
+    let q = p.rotation.quaternion();
+    Pose::from_parts(
+        v_to(&p.translation.vector),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+fn pose_from(p: &Pose) -> Isometry3<f64> {
+    let r = p.rotation;
+    Isometry3::from_parts(
+        Translation3::new(p.translation.x, p.translation.y, p.translation.z),
+        UnitQuaternion::new_normalize(Quaternion::new(r.w, r.x, r.y, r.z)),
+    )
+}
+
+const LINKS: Group = Group::GROUP_1;
+const WALL: Group = Group::GROUP_2;
+
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    rule: &'static str,
+) -> Result<(), DynamicError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(DynamicError::InvalidOption { field, value, rule })
+    }
+}
+
+impl DynamicWorld {
+    /// Build the world: `wall` (static, two-sided), the chain with its root
+    /// at `base` in the shape of `targets` (at rest, zero velocity).
+    /// `wall = None`: free space.
+    pub fn new(
+        chain: PrbChain,
+        wall: Option<&TriMesh>,
+        base: &Isometry3<f64>,
+        targets: &[JointTarget],
+        opts: &DynamicOptions,
+    ) -> Result<Self, DynamicError> {
+        check(
+            "dt",
+            opts.dt,
+            opts.dt.is_finite() && opts.dt > 0.0,
+            "must be finite and > 0",
+        )?;
+        check(
+            "friction",
+            opts.friction,
+            opts.friction.is_finite() && opts.friction >= 0.0,
+            "must be finite and ≥ 0",
+        )?;
+        check(
+            "prediction_distance",
+            opts.prediction_distance,
+            opts.prediction_distance.is_finite() && opts.prediction_distance > 0.0,
+            "must be finite and > 0",
+        )?;
+        if targets.len() != chain.joints.len() {
+            return Err(DynamicError::Targets {
+                expected: chain.joints.len(),
+                got: targets.len(),
+            });
+        }
+        let mut world = PhysicsWorld::default();
+        world.gravity = v_to(&opts.gravity);
+        world.integration_parameters = integration(opts);
+        let wall_handle = match wall {
+            Some(mesh) => {
+                let vertices: Vec<Vector> = mesh.vertices.iter().map(|p| v_to(&p.coords)).collect();
+                let c = ColliderBuilder::trimesh(vertices, mesh.indices.clone())
+                    .map_err(|e| DynamicError::Mesh(e.to_string()))?
+                    .friction(opts.friction)
+                    .collision_groups(InteractionGroups::new(WALL, LINKS, Default::default()))
+                    .build();
+                world.colliders.insert(c)
+            }
+            None => ColliderHandle::invalid(),
+        };
+        let poses = chain.poses(base, targets);
+        let mut bodies = Vec::with_capacity(chain.links.len());
+        for (l, p) in chain.links.iter().zip(&poses) {
+            let mp = MassProperties::new(v_to(&l.com), l.mass, v_to(&l.inertia));
+            let rb = RigidBodyBuilder::dynamic()
+                .pose(pose_to(p))
+                .can_sleep(false)
+                .additional_mass_properties(mp)
+                .build();
+            let handle = world.bodies.insert(rb);
+            let groups = InteractionGroups::new(LINKS, WALL, Default::default());
+            let mut shapes = vec![if l.length > 0.0 {
+                ColliderBuilder::capsule_from_endpoints(
+                    Vector::ZERO,
+                    Vector::new(0.0, 0.0, l.length),
+                    l.radius,
+                )
+            } else {
+                ColliderBuilder::ball(l.radius)
+            }];
+            if l.top_sphere && l.length > 0.0 {
+                shapes.push(
+                    ColliderBuilder::ball(l.radius).translation(Vector::new(0.0, 0.0, l.length)),
+                );
+            }
+            let colliders = shapes
+                .into_iter()
+                .map(|b| {
+                    let c = b
+                        .density(0.0)
+                        .friction(opts.friction)
+                        .collision_groups(groups)
+                        .build();
+                    world
+                        .colliders
+                        .insert_with_parent(c, handle, &mut world.bodies)
+                })
+                .collect();
+            bodies.push(Body { handle, colliders });
+        }
+        let mut joints = Vec::with_capacity(chain.joints.len());
+        for j in &chain.joints {
+            let locked = if j.axial {
+                JointAxesMask::LIN_X | JointAxesMask::LIN_Y
+            } else {
+                JointAxesMask::LIN_AXES
+            };
+            let g = GenericJointBuilder::new(locked)
+                .local_frame1(Pose::from_translation(Vector::new(0.0, 0.0, j.offset)))
+                .local_frame2(Pose::IDENTITY)
+                .contacts_enabled(false);
+            let h = world
+                .multibody_joints
+                .insert(bodies[j.parent].handle, bodies[j.child].handle, g, true)
+                .expect("a chain joint closes no loop");
+            joints.push(h);
+        }
+        let mut me = Self {
+            world,
+            chain,
+            bodies,
+            joints,
+            wall: wall_handle,
+            opts: *opts,
+        };
+        me.set_springs_and_damping(targets);
+        me.place(targets);
+        Ok(me)
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &PrbChain {
+        &self.chain
+    }
+
+    /// The options.
+    pub fn options(&self) -> &DynamicOptions {
+        &self.opts
+    }
+
+    /// Joint springs with their stiffness, rest at `targets`, and the
+    /// per-coordinate damping (the free coordinates of a joint are, in
+    /// rapier's order, the free translations then the three rotations).
+    fn set_springs_and_damping(&mut self, targets: &[JointTarget]) {
+        self.set_targets(targets);
+        for (h, j) in self.joints.iter().zip(&self.chain.joints) {
+            let (mb, id) = self
+                .world
+                .multibody_joints
+                .get_mut(*h)
+                .expect("the joint exists");
+            let a0 = mb.link(id).expect("the link exists").assembly_id();
+            let d = mb.damping_mut();
+            let mut i = a0;
+            if j.axial {
+                d[i] = j.c_axial;
+                i += 1;
+            }
+            d[i] = j.c_bend;
+            d[i + 1] = j.c_bend;
+            d[i + 2] = j.c_twist;
+        }
+    }
+
+    /// Move every joint spring's rest position to `targets` (one per joint).
+    pub fn set_targets(&mut self, targets: &[JointTarget]) {
+        for ((h, j), t) in self.joints.iter().zip(&self.chain.joints).zip(targets) {
+            let (mb, id) = self
+                .world
+                .multibody_joints
+                .get_mut(*h)
+                .expect("the joint exists");
+            let joint = &mut mb.link_mut(id).expect("the link exists").joint;
+            if j.axial {
+                joint.set_spring(2, j.k_axial, t.axial);
+            }
+            joint.set_spring(3, j.k_bend, t.rotation.x);
+            joint.set_spring(4, j.k_bend, t.rotation.y);
+            joint.set_spring(5, j.k_twist, t.rotation.z);
+        }
+    }
+
+    /// Put the chain in the shape of `targets` (generalized coordinates =
+    /// the targets, from the straight chain), root where it was built.
+    fn place(&mut self, targets: &[JointTarget]) {
+        let Some(&h0) = self.joints.first() else {
+            return;
+        };
+        let starts: Vec<usize> = self
+            .joints
+            .iter()
+            .map(|h| {
+                let (mb, id) = self
+                    .world
+                    .multibody_joints
+                    .get(*h)
+                    .expect("the joint exists");
+                mb.link(id).expect("the link exists").assembly_id()
+            })
+            .collect();
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get_mut(h0)
+            .expect("the joint exists");
+        let mut disp = vec![0.0; mb.ndofs()];
+        for ((j, t), &a0) in self.chain.joints.iter().zip(targets).zip(&starts) {
+            let mut i = a0;
+            if j.axial {
+                disp[i] = t.axial;
+                i += 1;
+            }
+            disp[i] = t.rotation.x;
+            disp[i + 1] = t.rotation.y;
+            disp[i + 2] = t.rotation.z;
+        }
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&self.world.bodies, true);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// Hold the root body (the bottom disk) fixed in the world: a clamp, for
+    /// tests against beam theory. Nothing in a gait does this.
+    pub fn clamp_root(&mut self) {
+        let h = self.bodies[0].handle;
+        self.world.bodies[h].set_body_type(RigidBodyType::Fixed, true);
+    }
+
+    /// Advance one step of `dt`.
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+
+    /// Set the gravity (m/s²).
+    pub fn set_gravity(&mut self, g: &Vector3<f64>) {
+        self.world.gravity = v_to(g);
+    }
+
+    /// World pose of every body (chain order).
+    pub fn poses(&self, out: &mut Vec<Isometry3<f64>>) {
+        out.clear();
+        out.extend(
+            self.bodies
+                .iter()
+                .map(|b| pose_from(self.world.bodies[b.handle].position())),
+        );
+    }
+
+    /// Centre of mass of the whole chain (world, m).
+    pub fn center_of_mass(&self) -> Point3<f64> {
+        let mut m = 0.0;
+        let mut c = Vector3::zeros();
+        for (b, l) in self.bodies.iter().zip(&self.chain.links) {
+            let rb = &self.world.bodies[b.handle];
+            c += l.mass * v_from(rb.center_of_mass());
+            m += l.mass;
+        }
+        Point3::from(c / m.max(f64::MIN_POSITIVE))
+    }
+
+    /// Wall forces on every body after the last step (chain order).
+    pub fn forces(&self, out: &mut Vec<BodyForce>) {
+        out.clear();
+        let dt = self.opts.dt;
+        for b in &self.bodies {
+            let rb = &self.world.bodies[b.handle];
+            let com = rb.center_of_mass();
+            let (v, w) = (rb.linvel(), rb.angvel());
+            let mut f = BodyForce {
+                point: v_from(rb.position().translation).into(),
+                ..BodyForce::default()
+            };
+            let mut weighted = Vector3::zeros();
+            let mut slip_weighted = 0.0;
+            for &c in &b.colliders {
+                let Some(pair) = self.world.narrow_phase.contact_pair(c, self.wall) else {
+                    continue;
+                };
+                // The normal points from collider 1 to collider 2; the wall's
+                // push on the body is along −n if the body is collider 1.
+                let sign = if pair.collider1 == c { -1.0 } else { 1.0 };
+                for m in pair.solver_manifolds() {
+                    let n = v_from(m.data.normal) * sign;
+                    let body_is_1 = pair.collider1 == c;
+                    let pose = self.world.colliders[c].position();
+                    for pt in &m.points {
+                        f.penetration = f.penetration.max(-pt.dist);
+                        let jn = pt.data.impulse;
+                        if jn <= 0.0 {
+                            continue;
+                        }
+                        let local = if body_is_1 { pt.local_p1 } else { pt.local_p2 };
+                        let p = pose.transform_point(local);
+                        let fn_ = jn / dt;
+                        let ft = pt.data.tangent_impulse.norm() / dt;
+                        let vel = v + w.cross(p - com);
+                        let vel = v_from(vel);
+                        let vt = vel - n * n.dot(&vel);
+                        f.normal += fn_;
+                        f.friction += ft;
+                        weighted += v_from(p) * fn_;
+                        slip_weighted += vt.norm() * fn_;
+                        let ratio = if self.opts.friction > 0.0 {
+                            ft / (self.opts.friction * fn_)
+                        } else if ft > 0.0 {
+                            f64::INFINITY
+                        } else {
+                            0.0
+                        };
+                        f.coulomb_ratio = f.coulomb_ratio.max(ratio);
+                        f.force += n * fn_;
+                    }
+                }
+            }
+            if f.normal > 0.0 {
+                f.contact = true;
+                f.point = Point3::from(weighted / f.normal);
+                f.slip_speed = slip_weighted / f.normal;
+                // The friction part of the total force: its magnitude only
+                // (the tangent basis is the solver's, not exposed per point).
+                let nf = f.force.norm();
+                if nf > 0.0 {
+                    f.force *= (nf * nf + f.friction * f.friction).sqrt() / nf;
+                }
+            }
+            out.push(f);
+        }
+    }
+
+    /// Linear velocity of body `i`'s centre of mass (world, m/s).
+    pub fn velocity(&self, i: usize) -> Vector3<f64> {
+        v_from(self.world.bodies[self.bodies[i].handle].linvel())
+    }
+
+    /// The generalized coordinates of every joint spring axis, in the order
+    /// of [`Self::set_targets`]: `(axial, rotation)` per joint.
+    pub fn joint_coordinates(&self, out: &mut Vec<JointTarget>) {
+        out.clear();
+        for (h, j) in self.joints.iter().zip(&self.chain.joints) {
+            let (mb, id) = self
+                .world
+                .multibody_joints
+                .get(*h)
+                .expect("the joint exists");
+            let c = mb.link(id).expect("the link exists").joint().coords();
+            out.push(JointTarget {
+                rotation: Vector3::new(c[3], c[4], c[5]),
+                axial: if j.axial { c[2] } else { 0.0 },
+            });
+        }
+    }
+}
+
+/// Rapier's integration parameters for the options.
+fn integration(opts: &DynamicOptions) -> IntegrationParameters {
+    IntegrationParameters {
+        dt: opts.dt,
+        num_solver_iterations: opts.substeps.max(1),
+        num_internal_pgs_iterations: opts.sweeps.max(1),
+        normalized_prediction_distance: opts.prediction_distance,
+        friction_model: FrictionModel::Coulomb,
+        // Recycling keeps a pair's old contact points while it moved less
+        // than 5 cm: a rolling or sliding link would keep stale anchors.
+        contact_recycling: false,
+        ..IntegrationParameters::default()
+    }
+}

@@ -1,0 +1,354 @@
+//! The dynamic contact model against physics computed independently: beam
+//! theory (Euler–Bernoulli and the large-deflection elastica) for the
+//! pseudo-rigid-body chain, and Coulomb's law on an inclined plane.
+
+use std::path::Path;
+
+use kresling::RobotModel;
+use kresling::contact::dynamic::{DynamicOptions, DynamicWorld, JointTarget, PrbChain};
+use kresling::geometry::pipe::TriMesh;
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+
+const G: f64 = 9.80665;
+
+fn model(links: usize, zeta: f64) -> RobotModel {
+    let mut m = RobotModel::load(Path::new("models/kresling-3.toml")).expect("model");
+    for s in &mut m.sections {
+        s.dynamics.links = links;
+        s.dynamics.damping_ratio = zeta;
+    }
+    m
+}
+
+/// The robot horizontal along +x from the origin (its z axis along world
+/// +x), root clamped, gravity `g` along −z, straight targets: the top disk's
+/// centre after `t` seconds, and how far it moved in the last 0.2 s.
+fn cantilever(m: &RobotModel, g: f64, t: f64, dt: f64) -> (Point3<f64>, f64) {
+    let chain = PrbChain::new(m, 0.0);
+    let mut targets = Vec::new();
+    chain.targets(m, &m.rest(), &mut targets);
+    let base = Isometry3::from_parts(
+        Default::default(),
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    let opts = DynamicOptions {
+        dt,
+        gravity: Vector3::new(0.0, 0.0, -g),
+        ..DynamicOptions::default()
+    };
+    let mut w = DynamicWorld::new(chain, None, &base, &targets, &opts).expect("world");
+    w.clamp_root();
+    let steps = (t / dt).round() as usize;
+    let tail = (0.2 / dt).round() as usize;
+    let mut poses = Vec::new();
+    let mut before = Point3::origin();
+    let top = |w: &DynamicWorld, poses: &mut Vec<Isometry3<f64>>| {
+        w.poses(poses);
+        let l = m.sections.last().unwrap().link_length;
+        poses[w.chain().top()] * Point3::new(0.0, 0.0, l)
+    };
+    for i in 0..steps {
+        if i == steps - tail {
+            before = top(&w, &mut poses);
+        }
+        w.step();
+    }
+    let p = top(&w, &mut poses);
+    (p, (p - before).norm())
+}
+
+/// The loads and the stiff parts of the straight robot along its axis:
+/// `(position of each point load along the axis (m), its weight (N))` with
+/// each chamber split into `pieces` equal point loads at their middles and
+/// each end disk at its middle, and the flexible intervals `[a, b]` (the
+/// arcs). The clamp is at 0; the top disk centre at `length`.
+struct Beam {
+    loads: Vec<(f64, f64)>,
+    flexible: Vec<(f64, f64)>,
+    length: f64,
+    ei: f64,
+    ea: f64,
+}
+
+fn beam(m: &RobotModel, g: f64) -> Beam {
+    let mut loads = Vec::new();
+    let mut flexible = Vec::new();
+    let mut s = 0.0;
+    let pieces = 2000;
+    for sec in &m.sections {
+        let s0 = sec.rest_lengths.iter().sum::<f64>() / 3.0;
+        let dm = sec.dynamics.mass / pieces as f64;
+        for i in 0..pieces {
+            loads.push((s + (i as f64 + 0.5) * s0 / pieces as f64, dm * g));
+        }
+        flexible.push((s, s + s0));
+        s += s0;
+        loads.push((s + sec.link_length / 2.0, sec.dynamics.disk_mass * g));
+        s += sec.link_length;
+    }
+    let d = &m.sections[0].dynamics;
+    Beam {
+        loads,
+        flexible,
+        length: s,
+        ei: d.bending_stiffness,
+        ea: d.axial_stiffness,
+    }
+}
+
+/// Euler–Bernoulli tip deflection (linear): ∫ M(s) (L − s)/EI ds over the
+/// flexible parts, M(s) = Σ_{loads beyond s} F (s_F − s); midpoint rule.
+fn euler_bernoulli_tip(b: &Beam) -> f64 {
+    let mut total = 0.0;
+    for &(a, e) in &b.flexible {
+        let n = 4000;
+        let h = (e - a) / n as f64;
+        for i in 0..n {
+            let s = a + (i as f64 + 0.5) * h;
+            let m: f64 = b
+                .loads
+                .iter()
+                .filter(|(sf, _)| *sf > s)
+                .map(|(sf, f)| f * (sf - s))
+                .sum();
+            total += m * (b.length - s) / b.ei * h;
+        }
+    }
+    total
+}
+
+/// Large-deflection (extensible) elastica of the same beam under vertical
+/// loads, by fixed-point iteration on the shape: θ' = M/EI on the flexible
+/// parts, M(s) = Σ_{beyond} F (x_F − x(s)) from the current shape, the
+/// stretch 1 + N/EA with the axial force N = Σ_{beyond} −F sin θ (gravity
+/// along −z, the beam along +x at the clamp). Returns the tip's (x, z).
+fn elastica_tip(b: &Beam) -> (f64, f64) {
+    // Material grid: fine steps through every part.
+    let n = 6000;
+    let h = b.length / n as f64;
+    let flex = |s: f64| b.flexible.iter().any(|&(a, e)| s >= a && s < e);
+    let mut theta = vec![0.0f64; n + 1]; // slope angle (rad, z up) at grid nodes
+    let mut xz = vec![(0.0, 0.0); n + 1];
+    for _ in 0..200 {
+        // Positions from the slopes (midpoint slope, stretched).
+        let mut load_pos = Vec::with_capacity(b.loads.len());
+        for i in 0..n {
+            let th = 0.5 * (theta[i] + theta[i + 1]);
+            let s = (i as f64 + 0.5) * h;
+            let axial: f64 = b
+                .loads
+                .iter()
+                .filter(|(sf, _)| *sf > s)
+                .map(|(_, f)| -f * th.sin())
+                .sum();
+            let stretch = if flex(s) { 1.0 + axial / b.ea } else { 1.0 };
+            xz[i + 1] = (
+                xz[i].0 + h * stretch * th.cos(),
+                xz[i].1 + h * stretch * th.sin(),
+            );
+        }
+        for &(sf, f) in &b.loads {
+            let i = ((sf / h) as usize).min(n - 1);
+            let frac = sf / h - i as f64;
+            let x = xz[i].0 + frac * (xz[i + 1].0 - xz[i].0);
+            load_pos.push((sf, x, f));
+        }
+        // Moments at the nodes, then slopes by integrating θ' = M/EI.
+        let mut new = vec![0.0; n + 1];
+        for i in 0..n {
+            let s = (i as f64 + 0.5) * h;
+            let x = 0.5 * (xz[i].0 + xz[i + 1].0);
+            let m: f64 = load_pos
+                .iter()
+                .filter(|(sf, _, _)| *sf > s)
+                .map(|(_, xf, f)| f * (xf - x))
+                .sum();
+            let k = if flex(s) { -m / b.ei } else { 0.0 };
+            new[i + 1] = new[i] + k * h;
+        }
+        let change = new
+            .iter()
+            .zip(&theta)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        theta = new;
+        if change < 1e-13 {
+            break;
+        }
+    }
+    xz[n]
+}
+
+#[test]
+fn cantilever_matches_euler_bernoulli_in_the_linear_regime() {
+    // Gravity scaled so the tip sags by < 1 % of the length.
+    let scale = 0.01;
+    let mut errors = Vec::new();
+    for links in [2, 4, 8] {
+        let m = model(links, 3.0);
+        let b = beam(&m, G * scale);
+        let want = euler_bernoulli_tip(&b);
+        assert!(want < 0.01 * b.length, "linear regime: {want}");
+        let (tip, moved) = cantilever(&m, G * scale, 3.0, 0.005);
+        assert!(moved < 1e-4 * want, "settled: moved {moved} of {want}");
+        let got = -tip.z;
+        let err = (got - want).abs() / want;
+        eprintln!(
+            "links {links}: tip deflection {got:.6e} m, Euler–Bernoulli {want:.6e} m, error {:.3} %",
+            err * 100.0
+        );
+        errors.push(err);
+    }
+    assert!(
+        errors[1] < 0.03,
+        "default link count within 3 %: {errors:?}"
+    );
+    assert!(
+        errors[1] < errors[0] && errors[2] < errors[1],
+        "converges: {errors:?}"
+    );
+}
+
+#[test]
+fn cantilever_matches_the_elastica_at_full_gravity() {
+    let mut errors = Vec::new();
+    for links in [2, 4, 8] {
+        let m = model(links, 3.0);
+        let b = beam(&m, G);
+        let (x, z) = elastica_tip(&b);
+        assert!(-z > 0.1 * b.length, "large deflection: {z}");
+        let (tip, moved) = cantilever(&m, G, 3.0, 0.005);
+        assert!(moved < 1e-4 * -z, "settled: moved {moved}");
+        let err = ((tip.x - x).powi(2) + (tip.z - z).powi(2)).sqrt() / -z;
+        eprintln!(
+            "links {links}: tip ({:.5}, {:.5}) m, elastica ({x:.5}, {z:.5}) m, error {:.3} % of the deflection",
+            tip.x,
+            tip.z,
+            err * 100.0
+        );
+        errors.push(err);
+    }
+    assert!(
+        errors[1] < 0.03,
+        "default link count within 3 %: {errors:?}"
+    );
+    assert!(errors[2] < errors[0], "converges: {errors:?}");
+}
+
+/// A plane through the origin with normal `n` (two big triangles).
+fn plane(n: &Vector3<f64>) -> TriMesh {
+    let n = n.normalize();
+    let u = n.cross(&Vector3::y()).normalize();
+    let v = n.cross(&u);
+    let c = |a: f64, b: f64| Point3::from(u * a + v * b);
+    let s = 2.0;
+    let vertices = vec![c(-s, -s), c(s, -s), c(s, s), c(-s, s)];
+    // Counter-clockwise seen from the normal's side.
+    let (i0, i1, i2) = if (vertices[1] - vertices[0])
+        .cross(&(vertices[2] - vertices[0]))
+        .dot(&n)
+        > 0.0
+    {
+        (0, 1, 2)
+    } else {
+        (0, 2, 1)
+    };
+    TriMesh {
+        vertices,
+        indices: vec![
+            [i0, i1, i2],
+            [0, if i1 == 1 { 2 } else { 3 }, if i1 == 1 { 3 } else { 2 }],
+        ],
+    }
+}
+
+/// The robot lying on a plane inclined at `alpha` (its axis along the
+/// slope, so that it cannot roll), friction `mu`: how far it slides down in
+/// 1 s after 0.5 s of settling.
+fn slide(mu: f64, alpha: f64) -> f64 {
+    let m = model(4, 0.3);
+    let chain = PrbChain::new(&m, 0.0);
+    let mut targets = Vec::new();
+    chain.targets(&m, &m.rest(), &mut targets);
+    // Plane normal tilted by alpha about world x; downhill is −y·cos α − z·sin α.
+    let normal = Vector3::new(0.0, -alpha.sin(), alpha.cos());
+    let r = m.sections[0].body_radius;
+    // Robot axis along the downhill direction (in the plane), resting on it.
+    let downhill = Vector3::new(0.0, -alpha.cos(), -alpha.sin());
+    let base = Isometry3::from_parts(
+        (normal * r).into(),
+        UnitQuaternion::rotation_between(&Vector3::z(), &downhill).expect("not opposite"),
+    );
+    let opts = DynamicOptions {
+        friction: mu,
+        ..DynamicOptions::default()
+    };
+    let mesh = plane(&normal);
+    let mut w = DynamicWorld::new(chain, Some(&mesh), &base, &targets, &opts).expect("world");
+    let steps = |t: f64| (t / opts.dt).round() as usize;
+    // Pure Coulomb: no contact point pushes harder sideways than μ F_n.
+    let mut f = Vec::new();
+    for _ in 0..steps(0.5) {
+        w.step();
+    }
+    let p0 = w.center_of_mass();
+    for _ in 0..steps(1.0) {
+        w.step();
+        w.forces(&mut f);
+        for b in &f {
+            assert!(b.coulomb_ratio <= 1.0 + 1e-3, "Coulomb: {b:?}");
+            assert!(b.penetration <= 5e-4, "penetration: {b:?}");
+        }
+    }
+    (w.center_of_mass() - p0).dot(&downhill)
+}
+
+#[test]
+fn friction_ramp_sticks_below_tan_alpha_equals_mu_and_slides_above() {
+    for mu in [0.2, 0.4, 0.6, 0.8] {
+        let stick = slide(mu, (0.97 * mu).atan());
+        let slip = slide(mu, (1.03 * mu).atan());
+        // Sliding at 3 % over the limit: a = g cos α (tan α − μ) ≈ 0.03 μ g cos α.
+        let a = G * (1.03f64 * mu).atan().cos() * 0.03 * mu;
+        eprintln!(
+            "mu {mu}: slid {stick:.2e} m at tan α = 0.97 μ, {slip:.2e} m at 1.03 μ (free sliding: {:.2e} m)",
+            a / 2.0
+        );
+        assert!(
+            stick.abs() < 1e-3,
+            "mu {mu}: sticks at 0.97 μ, slid {stick}"
+        );
+        assert!(
+            slip > 0.2 * a / 2.0,
+            "mu {mu}: slides at 1.03 μ, slid {slip}"
+        );
+    }
+}
+
+#[test]
+fn a_free_body_falls_at_g() {
+    let m = model(4, 0.3);
+    let chain = PrbChain::new(&m, 0.0);
+    let mut t: Vec<JointTarget> = Vec::new();
+    chain.targets(&m, &m.rest(), &mut t);
+    let opts = DynamicOptions::default();
+    let mut w = DynamicWorld::new(chain, None, &Isometry3::identity(), &t, &opts).expect("world");
+    let c0 = w.center_of_mass();
+    let n = 250;
+    for _ in 0..n {
+        w.step();
+    }
+    let tt = n as f64 * opts.dt;
+    let fall = c0.z - w.center_of_mass().z;
+    let want = G * tt * tt / 2.0;
+    assert!(
+        (fall - want).abs() < 5e-3 * want,
+        "fell {fall} in {tt} s, want {want}"
+    );
+    // And keeps its shape: the joint springs carry no load in free fall.
+    let mut c = Vec::new();
+    w.joint_coordinates(&mut c);
+    for (a, b) in c.iter().zip(&t) {
+        assert!((a.rotation - b.rotation).norm() < 1e-9 && (a.axial - b.axial).abs() < 1e-9);
+    }
+}
