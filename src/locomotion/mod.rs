@@ -4,5 +4,6 @@
 //! contact → halt / switch).
 
 pub mod body;
+pub mod dynamic;
 pub mod gait;
 pub mod sim;

@@ -1,0 +1,635 @@
+//! The dynamic co-simulation loop (`contact.model = "dynamic"`): the gait
+//! sets the joint springs' targets, rapier's dynamics decide where the body
+//! goes ([`crate::contact::dynamic`]). No disk is fixed by decree.
+//!
+//! # The loop
+//! 1. **Placement and settle.** A shape that presses the wall cannot be
+//!    placed in the pipe undeformed. The body starts at the initial pose in
+//!    the PCC shape of the initial lengths with every section's bend scaled
+//!    by the largest `f ∈ [0, 1]` that clears the wall (bisection; each
+//!    tendon at `mean + f (l − mean)`), at rest and without gravity. Over the
+//!    first half of `settle` the bends ramp to the full initial shape (the
+//!    wall pushes the body into place), over the second half gravity ramps
+//!    from 0 to full; then the first sample is recorded. A shape that does
+//!    not press the wall falls here already.
+//! 2. **Cycles.** Each cycle moves the commanded lengths toward its targets
+//!    sample by sample (the same interpolation as the kinematic gait); within
+//!    a sample, rapier steps at `dt` with the targets interpolated linearly
+//!    step by step. The free end **anchors** when the wall's normal force on
+//!    its end (the end disk and its section's links:
+//!    [`PrbChain::end_bodies`]) reaches `anchor_force`: the cycle halts there
+//!    (not at first touch) and the anchored end switches.
+//! 3. **Release.** After a switch (and at the start, for the top end), the
+//!    end that was anchored is released: its section's bend relaxes toward
+//!    straight (each tendon toward the section's mean length) over up to
+//!    `release_samples` samples, until the wall's normal force on that end
+//!    falls below `release_force`. Friction resists until it lifts. The next
+//!    cycle bends it again toward its targets.
+//! 4. **Fall.** The run ends with `fell` when the body's centre of mass has
+//!    dropped more than `fall_distance` along the pipe axis below its
+//!    highest point so far while neither end presses the wall with
+//!    `anchor_force`. A fall is an outcome, not an error.
+//!
+//! # What is measured
+//! Per sample and body: the wall's normal force, the friction force, the
+//! slip speed and the contact state ([`BodyForce`]). Per anchored phase: the
+//! anchored disk's displacement along the pipe axis (its slip).
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::config::model::RobotModel;
+use crate::contact::dynamic::{
+    BodyForce, DynamicError, DynamicOptions, DynamicWorld, JointTarget, PrbChain,
+};
+use crate::contact::physics::{Capsule, LinkContact, PhysicsContact, PhysicsError, PhysicsOptions};
+use crate::geometry::pipe::{Pipe, TriMesh};
+use crate::kinematics::Tendons;
+use crate::locomotion::body::BodyLayout;
+use crate::locomotion::gait::{End, Gait};
+use crate::locomotion::sim::{CycleOutcome, Event, EventKind, Run, Sample};
+
+/// Everything the dynamic loop needs.
+#[derive(Debug, Clone)]
+pub struct DynamicSetup<'a> {
+    /// The robot that moves (the truth model).
+    pub model: &'a RobotModel,
+    /// The gait (its profile must be exact).
+    pub gait: &'a Gait,
+    /// Initial pose of the bottom disk.
+    pub initial: Isometry3<f64>,
+    /// Initial tendon lengths.
+    pub initial_tendons: Vec<Tendons>,
+    /// The wall (`None`: free space).
+    pub wall: Option<&'a TriMesh>,
+    /// The pipe's centreline, for the axial coordinate (`None`: the height
+    /// axis is used).
+    pub pipe: Option<&'a Pipe>,
+    /// Rapier settings.
+    pub opts: DynamicOptions,
+    /// Payload at the top disk (kg).
+    pub payload: f64,
+    /// Normal force at which the free end anchors (N).
+    pub anchor_force: f64,
+    /// Drop of the centre of mass without an anchor that counts as a fall (m).
+    pub fall_distance: f64,
+    /// Gravity ramp before the first sample (s).
+    pub settle: f64,
+    /// Largest number of release samples after a switch.
+    pub release_samples: usize,
+    /// Normal force on a released end below which it counts as lifted (N).
+    pub release_force: f64,
+    /// Origin of "height".
+    pub height_origin: Point3<f64>,
+    /// Unit axis of "height" (the pipe's axis at its start).
+    pub height_axis: Vector3<f64>,
+}
+
+/// The dynamic part of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicRecord {
+    /// Wall forces on every rapier body (chain order) at every sample.
+    pub forces: Vec<Vec<BodyForce>>,
+    /// Body ids of the rapier bodies (chain order; the top sphere belongs to
+    /// the last rigid link's body).
+    pub body_ids: Vec<String>,
+    /// Centre of mass at every sample (world, m).
+    pub com: Vec<Point3<f64>>,
+    /// Every anchored phase.
+    pub phases: Vec<AnchorPhase>,
+    /// The run ended in a fall.
+    pub fell: bool,
+    /// Sample at which the fall was detected.
+    pub fall_sample: Option<usize>,
+    /// Rapier steps taken.
+    pub steps: usize,
+    /// Mass of the robot and payload (kg).
+    pub mass: f64,
+}
+
+/// One anchored phase: from a switch (or the start) to the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnchorPhase {
+    /// Cycle (1-based).
+    pub cycle: usize,
+    /// The anchored end.
+    pub end: End,
+    /// First and last sample.
+    pub samples: (usize, usize),
+    /// The anchored disk's displacement along the pipe axis (m; negative:
+    /// it slid down).
+    pub slip: f64,
+}
+
+/// A failure of the dynamic loop (bad settings reach here as errors of the
+/// world; the scene validation catches them first).
+#[derive(Debug, thiserror::Error)]
+pub enum DynamicRunError {
+    /// The rapier world.
+    #[error(transparent)]
+    World(#[from] DynamicError),
+    /// The clearance query.
+    #[error(transparent)]
+    Clearance(#[from] PhysicsError),
+}
+
+/// The loop's state between samples.
+struct State<'a> {
+    setup: &'a DynamicSetup<'a>,
+    world: DynamicWorld,
+    clearance: Option<PhysicsContact>,
+    targets: Vec<JointTarget>,
+    next: Vec<JointTarget>,
+    step_targets: Vec<JointTarget>,
+    poses: Vec<Isometry3<f64>>,
+    caps: Vec<Capsule>,
+    contacts: Vec<LinkContact>,
+    forces: Vec<BodyForce>,
+    commanded: Vec<Tendons>,
+    anchored: End,
+    run: Run,
+    rec: DynamicRecord,
+    prev_contact: Vec<bool>,
+    best_height: f64,
+    phase_start: (usize, f64),
+    cycle: usize,
+    param: f64,
+}
+
+fn lerp(a: &JointTarget, b: &JointTarget, f: f64) -> JointTarget {
+    JointTarget {
+        rotation: a.rotation + (b.rotation - a.rotation) * f,
+        axial: a.axial + (b.axial - a.axial) * f,
+    }
+}
+
+/// The chain's capsules (layout order: bodies, then the top sphere).
+fn chain_capsules(chain: &PrbChain, poses: &[Isometry3<f64>]) -> Vec<Capsule> {
+    let mut caps: Vec<Capsule> = chain
+        .links
+        .iter()
+        .zip(poses)
+        .map(|(l, p)| Capsule {
+            a: p * Point3::origin(),
+            b: p * Point3::new(0.0, 0.0, l.length),
+            radius: l.radius,
+        })
+        .collect();
+    let top = &chain.links[chain.top()];
+    let p = poses[chain.top()] * Point3::new(0.0, 0.0, top.length);
+    caps.push(Capsule {
+        a: p,
+        b: p,
+        radius: top.radius,
+    });
+    caps
+}
+
+/// The initial lengths with every section's bend scaled by the largest
+/// `f ∈ [0, 1]` whose shape clears the wall at the initial pose (each
+/// tendon at `mean + f (l − mean)`; bisection to 1e-4).
+fn placement(
+    chain: &PrbChain,
+    model: &RobotModel,
+    setup: &DynamicSetup<'_>,
+    clearance: Option<&mut PhysicsContact>,
+) -> Vec<Tendons> {
+    let scaled = |f: f64| -> Vec<Tendons> {
+        setup
+            .initial_tendons
+            .iter()
+            .map(|l| {
+                let m = (l[0] + l[1] + l[2]) / 3.0;
+                [m + f * (l[0] - m), m + f * (l[1] - m), m + f * (l[2] - m)]
+            })
+            .collect()
+    };
+    let Some(c) = clearance else {
+        return setup.initial_tendons.clone();
+    };
+    let mut t = Vec::new();
+    let mut out = Vec::new();
+    let mut fits = |f: f64| -> bool {
+        chain.targets(model, &scaled(f), &mut t);
+        let caps = chain_capsules(chain, &chain.poses(&setup.initial, &t));
+        c.evaluate(&caps, &mut out).is_ok() && out.iter().all(|x| x.clearance >= 0.0)
+    };
+    if fits(1.0) {
+        return setup.initial_tendons.clone();
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while hi - lo > 1e-4 {
+        let mid = 0.5 * (lo + hi);
+        if fits(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    scaled(lo)
+}
+
+/// Run the gait with the dynamic model. `progress(done, total)` is called
+/// once per cycle.
+pub fn simulate(
+    setup: &DynamicSetup<'_>,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<(Run, DynamicRecord), DynamicRunError> {
+    let mut st = State::new(setup)?;
+    st.settle();
+    st.record_sample(false);
+    st.phase_start = (0, st.disk_height(End::Bottom));
+    st.release(End::Top);
+    let total = setup.gait.cycles.len();
+    for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
+        st.cycle = ci + 1;
+        let halted = st.run_cycle(&cyc.tendons, cyc.samples);
+        if st.rec.fell {
+            break;
+        }
+        st.switch(halted);
+        if st.rec.fell {
+            break;
+        }
+        progress(ci + 1, total);
+    }
+    st.close_phase();
+    Ok((st.run, st.rec))
+}
+
+impl<'a> State<'a> {
+    fn new(setup: &'a DynamicSetup<'a>) -> Result<Self, DynamicRunError> {
+        let model = setup.model;
+        let chain = PrbChain::new(model, setup.payload);
+        let mut clearance = match setup.wall {
+            Some(mesh) => {
+                let caps = chain_capsules(&chain, &chain.poses(&setup.initial, &{
+                    let mut t = Vec::new();
+                    chain.targets(model, &model.rest(), &mut t);
+                    t
+                }));
+                Some(PhysicsContact::with_bound(
+                    mesh,
+                    &caps,
+                    &PhysicsOptions::default(),
+                    None,
+                )?)
+            }
+            None => None,
+        };
+        let placed = placement(&chain, model, setup, clearance.as_mut());
+        let mut targets = Vec::new();
+        chain.targets(model, &placed, &mut targets);
+        let mass = chain.mass();
+        let body_ids: Vec<String> = chain.links.iter().map(|l| l.id.clone()).collect();
+        let mut ids = body_ids.clone();
+        ids.push("top".into());
+        let section = chain
+            .links
+            .iter()
+            .map(|l| match l.kind {
+                crate::contact::dynamic::LinkKind::Base => None,
+                crate::contact::dynamic::LinkKind::Chord { section, .. }
+                | crate::contact::dynamic::LinkKind::Rigid { section } => Some(section),
+            })
+            .chain(std::iter::once(None))
+            .collect();
+        let mut opts = setup.opts;
+        let gravity = opts.gravity;
+        opts.gravity = Vector3::zeros();
+        let mut world = DynamicWorld::new(chain, setup.wall, &setup.initial, &targets, &opts)?;
+        world.set_gravity(&gravity);
+        let mut st = Self {
+            setup,
+            world,
+            clearance,
+            next: targets.clone(),
+            step_targets: targets.clone(),
+            targets,
+            poses: Vec::new(),
+            caps: Vec::new(),
+            contacts: Vec::new(),
+            forces: Vec::new(),
+            commanded: placed,
+            anchored: End::Bottom,
+            run: Run {
+                layout: BodyLayout { ids, section },
+                samples: Vec::new(),
+                events: Vec::new(),
+                cycles: Vec::new(),
+                evaluations: 0,
+            },
+            rec: DynamicRecord {
+                forces: Vec::new(),
+                body_ids,
+                com: Vec::new(),
+                phases: Vec::new(),
+                fell: false,
+                fall_sample: None,
+                steps: 0,
+                mass,
+            },
+            prev_contact: Vec::new(),
+            best_height: f64::NEG_INFINITY,
+            phase_start: (0, 0.0),
+            cycle: 0,
+            param: 0.0,
+        };
+        st.capsules();
+        st.prev_contact = vec![false; st.caps.len()];
+        Ok(st)
+    }
+
+    /// Ramp the bends to the initial shape without gravity over the first
+    /// half of `settle`, then gravity from 0 to full over the second half.
+    fn settle(&mut self) {
+        let g = self.setup.opts.gravity;
+        let half = (0.5 * self.setup.settle / self.setup.opts.dt).round() as usize;
+        self.world.set_gravity(&Vector3::zeros());
+        let mut start = Vec::new();
+        self.world
+            .chain()
+            .targets(self.setup.model, &self.commanded, &mut start);
+        let mut end = Vec::new();
+        self.world
+            .chain()
+            .targets(self.setup.model, &self.setup.initial_tendons, &mut end);
+        for i in 1..=half {
+            let f = i as f64 / half as f64;
+            self.step_targets.clear();
+            self.step_targets
+                .extend(start.iter().zip(&end).map(|(a, b)| lerp(a, b, f)));
+            self.world.set_targets(&self.step_targets);
+            self.world.step();
+            self.rec.steps += 1;
+        }
+        self.commanded = self.setup.initial_tendons.clone();
+        self.targets = end;
+        self.world.set_targets(&self.targets);
+        for i in 1..=half {
+            self.world.set_gravity(&(g * (i as f64 / half as f64)));
+            self.world.step();
+            self.rec.steps += 1;
+        }
+        self.world.set_gravity(&g);
+    }
+
+    /// The current capsules (layout order: chain bodies, then the top sphere).
+    fn capsules(&mut self) {
+        self.world.poses(&mut self.poses);
+        self.caps = chain_capsules(self.world.chain(), &self.poses);
+    }
+
+    fn axial(&self, p: &Point3<f64>) -> f64 {
+        match self.setup.pipe {
+            Some(pipe) => pipe.axial_coordinate(p),
+            None => (p - self.setup.height_origin).dot(&self.setup.height_axis),
+        }
+    }
+
+    /// Axial coordinate of an end disk's centre.
+    fn disk_height(&self, end: End) -> f64 {
+        let i = match end {
+            End::Bottom => 0,
+            End::Top => self.caps.len() - 1,
+        };
+        self.axial(&self.caps[i].a)
+    }
+
+    /// Normal force of the wall on an end (N).
+    fn end_force(&self, end: End) -> f64 {
+        self.world
+            .chain()
+            .end_bodies(end == End::Top)
+            .iter()
+            .map(|&i| self.forces[i].normal)
+            .sum()
+    }
+
+    /// One sample: rapier steps from the current targets to `self.next`.
+    fn advance(&mut self) {
+        let n = (self.setup.gait.sample_period / self.setup.opts.dt)
+            .round()
+            .max(1.0) as usize;
+        for i in 1..=n {
+            let f = i as f64 / n as f64;
+            self.step_targets.clear();
+            self.step_targets
+                .extend(self.targets.iter().zip(&self.next).map(|(a, b)| lerp(a, b, f)));
+            self.world.set_targets(&self.step_targets);
+            self.world.step();
+            self.rec.steps += 1;
+        }
+        std::mem::swap(&mut self.targets, &mut self.next);
+    }
+
+    /// Command `u` for the next sample.
+    fn command(&mut self, u: &[Tendons]) {
+        self.commanded.clear();
+        self.commanded.extend_from_slice(u);
+        let mut next = std::mem::take(&mut self.next);
+        self.world
+            .chain()
+            .targets(self.setup.model, &self.commanded, &mut next);
+        self.next = next;
+    }
+
+    /// Measure and record the current state as a sample.
+    fn record_sample(&mut self, halted: bool) {
+        self.capsules();
+        self.world.forces(&mut self.forces);
+        self.contacts.clear();
+        match &mut self.clearance {
+            Some(c) => {
+                // The bodies' own query (exact distances); the forces come
+                // from the dynamic world.
+                if c.evaluate(&self.caps, &mut self.contacts).is_err() {
+                    self.contacts.clear();
+                }
+            }
+            None => {}
+        }
+        if self.contacts.len() != self.caps.len() {
+            self.contacts.clear();
+            self.contacts.extend(self.caps.iter().map(|_| LinkContact {
+                clearance: f64::INFINITY,
+                in_contact: false,
+                penetration: 0.0,
+            }));
+        }
+        let index = self.run.samples.len();
+        let time = index as f64 * self.setup.gait.sample_period;
+        // Contact state from the forces (the top sphere shares its body's).
+        let n = self.forces.len();
+        let touching: Vec<bool> = (0..self.caps.len())
+            .map(|b| self.forces[b.min(n - 1)].contact)
+            .collect();
+        for (b, &c) in touching.iter().enumerate() {
+            if c != self.prev_contact[b] {
+                self.run.events.push(Event {
+                    sample: index,
+                    cycle: self.cycle,
+                    kind: if c {
+                        EventKind::ContactStart
+                    } else {
+                        EventKind::ContactEnd
+                    },
+                    link: Some(b),
+                    detail: if index == 0 { "at start".into() } else { String::new() },
+                });
+                self.prev_contact[b] = c;
+            }
+        }
+        let (mut min_c, mut min_b, mut pen) = (f64::INFINITY, 0, 0.0f64);
+        for (b, c) in self.contacts.iter().enumerate() {
+            if c.clearance < min_c {
+                min_c = c.clearance;
+                min_b = b;
+            }
+            pen = pen.max(c.penetration);
+        }
+        let top = self.world.chain().top();
+        let l_top = self.world.chain().links[top].length;
+        self.run.samples.push(Sample {
+            index,
+            time,
+            cycle: self.cycle,
+            param: self.param,
+            anchored: self.anchored,
+            tendons: self.commanded.clone(),
+            commanded: self.commanded.clone(),
+            bottom: self.poses[0],
+            top: self.poses[top] * nalgebra::Translation3::new(0.0, 0.0, l_top),
+            clearances: self.contacts.iter().map(|c| c.clearance).collect(),
+            penetration: pen,
+            min_clearance: (min_c, min_b),
+            contact: touching.iter().any(|c| *c),
+            halted,
+        });
+        self.rec.forces.push(self.forces.clone());
+        let com = self.world.center_of_mass();
+        self.rec.com.push(com);
+        self.run.evaluations += 1;
+        let h = self.axial(&com);
+        self.best_height = self.best_height.max(h);
+        let anchored = self.end_force(End::Bottom) >= self.setup.anchor_force
+            || self.end_force(End::Top) >= self.setup.anchor_force;
+        if !anchored && self.best_height - h > self.setup.fall_distance {
+            self.rec.fell = true;
+            self.rec.fall_sample = Some(index);
+        }
+    }
+
+    /// A cycle toward `target` over `samples` samples; true when the free
+    /// end anchored (the cycle halted).
+    fn run_cycle(&mut self, target: &[Tendons], samples: usize) -> bool {
+        let from = self.commanded.clone();
+        let free = self.anchored.other();
+        let mut u = Vec::with_capacity(from.len());
+        for a in self.setup.gait.params(samples) {
+            self.setup.gait.lengths(&from, target, a, &mut u);
+            self.param = a;
+            self.command(&u.clone());
+            self.advance();
+            let force_free = {
+                self.world.forces(&mut self.forces);
+                self.end_force(free)
+            };
+            let halt = force_free >= self.setup.anchor_force;
+            self.record_sample(halt);
+            if self.rec.fell {
+                return false;
+            }
+            if halt {
+                let index = self.run.samples.len() - 1;
+                self.run.events.push(Event {
+                    sample: index,
+                    cycle: self.cycle,
+                    kind: EventKind::Halt,
+                    link: None,
+                    detail: format!(
+                        "the {} end presses the wall with {force_free:.3} N",
+                        free.name()
+                    ),
+                });
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Close the current anchored phase at the last sample.
+    fn close_phase(&mut self) {
+        let Some(last) = self.run.samples.len().checked_sub(1) else {
+            return;
+        };
+        let (start, h0) = self.phase_start;
+        let slip = self.disk_height(self.anchored) - h0;
+        self.rec.phases.push(AnchorPhase {
+            cycle: self.cycle.max(1),
+            end: self.anchored,
+            samples: (start, last),
+            slip,
+        });
+    }
+
+    /// Switch the anchored end and release the old one.
+    fn switch(&mut self, halted: bool) {
+        let index = self.run.samples.len() - 1;
+        self.close_phase();
+        let old = self.anchored;
+        self.run.events.push(Event {
+            sample: index,
+            cycle: self.cycle,
+            kind: EventKind::Switch,
+            link: None,
+            detail: format!("{} → {}", old.name(), old.other().name()),
+        });
+        self.anchored = old.other();
+        let new_anchor = match self.anchored {
+            End::Bottom => self.run.samples[index].bottom,
+            End::Top => self.run.samples[index].top,
+        };
+        self.run.cycles.push(CycleOutcome {
+            cycle: self.cycle,
+            anchored: old,
+            halted,
+            halt_link: None,
+            last_sample: index,
+            param: self.param,
+            new_anchor,
+        });
+        self.phase_start = (index, self.disk_height(self.anchored));
+        self.release(old);
+    }
+
+    /// Relax the released end's section toward straight until it lifts.
+    fn release(&mut self, end: End) {
+        let k = match end {
+            End::Bottom => 0,
+            End::Top => self.commanded.len() - 1,
+        };
+        let n = self.setup.release_samples;
+        if n == 0 {
+            return;
+        }
+        let start = self.commanded[k];
+        let mean = (start[0] + start[1] + start[2]) / 3.0;
+        for i in 1..=n {
+            if self.end_force(end) < self.setup.release_force {
+                break;
+            }
+            let f = i as f64 / n as f64;
+            let mut u = self.commanded.clone();
+            for (x, s) in u[k].iter_mut().zip(start) {
+                *x = s + (mean - s) * f;
+            }
+            self.param = f;
+            self.command(&u);
+            self.advance();
+            self.record_sample(false);
+            if self.rec.fell {
+                return;
+            }
+        }
+    }
+}
