@@ -18,7 +18,11 @@
 //!    step by step. The free end **anchors** when the wall's normal force on
 //!    its end (the end disk and its section's links:
 //!    [`PrbChain::end_bodies`]) reaches `anchor_force`: the cycle halts there
-//!    (not at first touch) and the anchored end switches.
+//!    (not at first touch) and the anchored end switches. A cycle that ends
+//!    without the free end anchoring keeps the anchored end (unlike the
+//!    kinematic gait, which switches after every cycle): releasing the only
+//!    end that holds would drop the robot. So a stride can take several
+//!    cycles (extend, then bend the free end until it anchors).
 //! 3. **Release.** After a switch (and at the start, for the top end), the
 //!    end that was anchored is released: its section's bend relaxes toward
 //!    straight (each tendon toward the section's mean length) over up to
@@ -242,11 +246,15 @@ pub fn simulate(
     let total = setup.gait.cycles.len();
     for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
         st.cycle = ci + 1;
-        let halted = st.run_cycle(&cyc.tendons, cyc.samples);
+        let anchored = st.run_cycle(&cyc.tendons, cyc.samples);
         if st.rec.fell {
             break;
         }
-        st.switch(halted);
+        if anchored {
+            st.switch(true);
+        } else {
+            st.keep();
+        }
         if st.rec.fell {
             break;
         }
@@ -569,6 +577,25 @@ impl<'a> State<'a> {
             end: self.anchored,
             samples: (start, last),
             slip,
+        });
+    }
+
+    /// A cycle ended without the free end anchoring: the same end stays
+    /// anchored.
+    fn keep(&mut self) {
+        let index = self.run.samples.len() - 1;
+        let new_anchor = match self.anchored {
+            End::Bottom => self.run.samples[index].bottom,
+            End::Top => self.run.samples[index].top,
+        };
+        self.run.cycles.push(CycleOutcome {
+            cycle: self.cycle,
+            anchored: self.anchored,
+            halted: false,
+            halt_link: None,
+            last_sample: index,
+            param: self.param,
+            new_anchor,
         });
     }
 
