@@ -1,18 +1,9 @@
 //! The `fk` and `check` commands end to end: JSON contract and exit codes.
 
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
 
-fn kresling(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use cli::kresling;
 
 #[test]
 fn fk_json_contract() {

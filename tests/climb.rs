@@ -1,12 +1,14 @@
 //! The co-simulation: the paper's numbers, climbing after contact, analytic
 //! vs physics, whole-body vs tip rule, penetration, determinism, bad scenes.
 
+#[path = "common/cli.rs"]
+mod cli;
 #[path = "common/outputs.rs"]
 mod outputs;
 
 use std::path::Path;
-use std::process::Command;
 
+use cli::kresling;
 use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::locomotion::sim::EventKind;
@@ -175,18 +177,6 @@ fn whole_body_rule_sees_the_bulge_tip_rule_misses_it() {
     // physics agrees
     let (rp, _) = run::simulate(&w, ModelKind::Physics, |_, _| {}).unwrap();
     assert!(rp.layout.ids[rp.cycles[0].halt_link.unwrap()].starts_with("s2"));
-}
-
-fn kresling(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -1,13 +1,15 @@
 //! Estimation: synthetic IMUs, the EKF, the ESKF, baselines and metrics,
 //! scored against the truth of the co-simulation.
 
+#[path = "common/cli.rs"]
+mod cli;
 #[path = "common/outputs.rs"]
 mod outputs;
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 
+use cli::kresling;
 use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::estimation::config::EstimatorsSpec;
@@ -28,18 +30,6 @@ fn evaluate(s: &Scene) -> (kresling::locomotion::sim::Run, Evaluation) {
     let (r, _) = run::simulate(s, ModelKind::Analytic, |_, _| {}).unwrap();
     let e = runner::evaluate_scene(s, &r).expect("the scene estimates");
     (r, e)
-}
-
-fn kresling(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .expect("run kresling");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -4,39 +4,20 @@
 //! `[render]` section and `estimates.csv` are read; bad folders are bad
 //! input, not panics.
 
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
+use cli::{kresling, ok, s};
 use image::AnimationDecoder as _;
-
-fn kresling(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .expect("run kresling")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = kresling(args);
-    assert!(
-        out.status.success(),
-        "kresling {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("kresling-render-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
 }
 
 /// Every file of `dir/renders/`, by name.
@@ -276,31 +257,21 @@ fn estimates_csv_adds_estimation_plots_and_bad_folders_are_bad_input() {
 
     // a malformed estimates.csv is bad input (exit 2), not a panic
     std::fs::write(dir.join("estimates.csv"), "sample,time,estimator\n1,2\n").expect("write");
-    let out = kresling(&["render", s(&dir)]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("estimates.csv"));
+    let (code, _, err) = kresling(&["render", s(&dir)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("estimates.csv"));
     // a broken trajectory is bad input too
     std::fs::remove_file(dir.join("estimates.csv")).expect("rm");
     std::fs::write(dir.join("trajectory.csv"), "garbage\n\u{0}\u{1}").expect("write");
-    let out = kresling(&["render", s(&dir)]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("trajectory.csv"));
+    let (code, _, err) = kresling(&["render", s(&dir)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("trajectory.csv"));
     // so is a folder that is not a run
     let empty = tmp("empty");
     std::fs::create_dir_all(&empty).expect("mkdir");
-    let out = kresling(&["render", s(&empty)]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("scene.toml"));
+    let (code, _, err) = kresling(&["render", s(&empty)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("scene.toml"));
     for d in [dir, empty] {
         let _ = std::fs::remove_dir_all(d);
     }
@@ -349,10 +320,9 @@ fn render_section_sets_sizes_and_rejects_unknown_fields() {
         &dir,
         "width = 10\nbogus = 1\nelevation = 3.0\nprojection = \"fisheye\"",
     );
-    let out = kresling(&["check", s(&bad)]);
-    let err =
-        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let (code, out, err) = kresling(&["check", s(&bad)]);
+    let err = err + &out;
+    assert_eq!(code, 2, "{err}");
     for f in [
         "render.width",
         "render.bogus",

@@ -7,8 +7,8 @@ mod common;
 
 use common::climb_data::{Climb, Noise, climb, dead_reckoning};
 use kresling::estimation::smoother::{
-    FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values, build_graph,
-    export,
+    Estimate, FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values,
+    build_graph, export,
 };
 use kresling::geometry::lie::{angle_between, exp_so3, local};
 use kresling::geometry::pipe::Pipe;
@@ -569,6 +569,42 @@ fn wall_factor_pulls_the_anchored_disk_to_the_wall_distance() {
     }
 }
 
+/// A fixed-lag smoother of window `window` with `cfg`'s other options for
+/// the climb `c`, no pipe.
+fn fixed_lag(c: &Climb, cfg: &SmootherConfig, window: usize) -> FixedLag {
+    let cfg = SmootherConfig {
+        window,
+        ..cfg.clone()
+    };
+    FixedLag::new(&c.model, c.dt, &c.prior, &cfg, None).unwrap()
+}
+
+/// The newest estimate `e` (sample `i`): its filtering marginal equals a
+/// batch solve of the samples so far (exact marginalisation up to
+/// relinearisation).
+fn newest_is_the_batch_filtering_solution(c: &Climb, cfg: &SmootherConfig, i: usize, e: &Estimate) {
+    let gi = build_graph(&c.model, &c.samples[..=i], c.dt, &c.prior, cfg, None).unwrap();
+    let si = gi.optimize(&cfg.lm).unwrap();
+    let mi = si.marginals().unwrap();
+    // the marginalised priors were linearised at earlier estimates:
+    // agreement to a small fraction of a standard deviation
+    let ct = mi.top(i).unwrap();
+    for (x, y, cov) in [
+        (&si.top[i], &e.top, ct),
+        (&si.bottom[i], &e.bottom, mi.bottom(i).unwrap()),
+    ] {
+        let md = nees(x, y, &cov).sqrt();
+        assert!(
+            md < 0.01,
+            "sample {i}: {md} σ from the batch filtering solution"
+        );
+    }
+    assert!(
+        (ct - e.cov_top).amax() < 0.02 * ct.amax(),
+        "sample {i} covariance"
+    );
+}
+
 #[test]
 fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one() {
     let cfg = SmootherConfig {
@@ -580,17 +616,7 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
     let g = graph_of(&c, &cfg);
     let batch = g.optimize(&cfg.lm).unwrap();
     // W ≥ N: the last window is the batch problem
-    let mut long = FixedLag::new(
-        &c.model,
-        c.dt,
-        &c.prior,
-        &SmootherConfig {
-            window: 200,
-            ..cfg.clone()
-        },
-        None,
-    )
-    .unwrap();
+    let mut long = fixed_lag(&c, &cfg, 200);
     for s in &c.samples {
         long.push(s).unwrap();
     }
@@ -598,17 +624,7 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
     let (rot, pos) = max_pose_diff(w.initial(), &batch.values);
     assert!(rot < 1e-8 && pos < 1e-9, "{rot} {pos}");
     // W = 30: online estimates, consistent and between batch and dead reckoning
-    let mut lag = FixedLag::new(
-        &c.model,
-        c.dt,
-        &c.prior,
-        &SmootherConfig {
-            window: 30,
-            ..cfg.clone()
-        },
-        None,
-    )
-    .unwrap();
+    let mut lag = fixed_lag(&c, &cfg, 30);
     let mut online = Vec::new();
     let mut inside = 0;
     for (i, s) in c.samples.iter().enumerate() {
@@ -623,29 +639,8 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
             }
         }
         online.push((e.bottom, e.top));
-        // the newest estimate's filtering marginal equals a batch solve of
-        // the samples so far (exact marginalisation up to relinearisation)
         if i == 40 || i == 149 {
-            let gi = build_graph(&c.model, &c.samples[..=i], c.dt, &c.prior, &cfg, None).unwrap();
-            let si = gi.optimize(&cfg.lm).unwrap();
-            let mi = si.marginals().unwrap();
-            // the marginalised priors were linearised at earlier estimates:
-            // agreement to a small fraction of a standard deviation
-            let ct = mi.top(i).unwrap();
-            for (x, y, cov) in [
-                (&si.top[i], &e.top, ct),
-                (&si.bottom[i], &e.bottom, mi.bottom(i).unwrap()),
-            ] {
-                let md = nees(x, y, &cov).sqrt();
-                assert!(
-                    md < 0.01,
-                    "sample {i}: {md} σ from the batch filtering solution"
-                );
-            }
-            assert!(
-                (ct - e.cov_top).amax() < 0.02 * ct.amax(),
-                "sample {i} covariance"
-            );
+            newest_is_the_batch_filtering_solution(&c, &cfg, i, &e);
         }
     }
     assert_eq!(lag.len(), 150);
@@ -684,22 +679,8 @@ fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one()
     );
     // the default online options (looser tolerance, capped iterations)
     // give the same estimates to a small fraction of their uncertainty
-    let dflt = SmootherConfig {
-        window: 30,
-        ..Default::default()
-    };
-    let mut quick = FixedLag::new(&c.model, c.dt, &c.prior, &dflt, None).unwrap();
-    let mut tight_lag = FixedLag::new(
-        &c.model,
-        c.dt,
-        &c.prior,
-        &SmootherConfig {
-            window: 30,
-            ..cfg.clone()
-        },
-        None,
-    )
-    .unwrap();
+    let mut quick = fixed_lag(&c, &SmootherConfig::default(), 30);
+    let mut tight_lag = fixed_lag(&c, &cfg, 30);
     for s in &c.samples {
         let (a, b) = (quick.push(s).unwrap(), tight_lag.push(s).unwrap());
         assert!(nees(&a.top, &b.top, &b.cov_top).sqrt() < 0.05);

@@ -2,9 +2,12 @@
 //! re-solving with perturbed parameters, `--export-graph` round trips, the
 //! `[estimators.smoother]` section's validation.
 
-use std::path::Path;
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
 
+use std::path::Path;
+
+use cli::kresling;
 use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
 use kresling::estimation::config::EstimatorsSpec;
@@ -16,18 +19,6 @@ use kresling::geometry::lie;
 use kresling::run;
 use kresling::sensors::imu::{self, AhrsSpec, ImuData};
 use nalgebra::{Matrix6, Vector3};
-
-fn kresling(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .expect("run kresling");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// Two cycles of `estimate-climb` (analytic contact) with the nominal
 /// robot as the truth, its IMU readings and the robot's inputs. (With a

@@ -2,29 +2,16 @@
 //! determinism across job counts, failed variants, bad fields, resume and
 //! Ctrl-C. Small scenes and few runs, to stay fast.
 
+#[path = "common/cli.rs"]
+mod cli;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use cli::{kresling, ok, s};
+
 const SMALL: &str = "tests/data/sweep-small.toml";
-
-fn kresling(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kresling"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = kresling(args);
-    assert!(
-        out.status.success(),
-        "kresling {args:?} failed: {}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
 
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
@@ -55,10 +42,6 @@ fn pngs(dir: &Path) -> Vec<PathBuf> {
 
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&text(p)).unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]
@@ -122,14 +105,14 @@ fn sharded_then_merged_equals_unsharded() {
     }
     assert_eq!(text(&merged.join("sweep-timing.csv")).lines().count(), 13);
     // merging a shard twice is an error
-    let out = kresling(&[
+    let (code, _, _) = kresling(&[
         "sweep-merge",
         s(&shards[0]),
         s(&shards[0]),
         "--out",
         s(&merged),
     ]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(code, 2);
 }
 
 #[test]
@@ -246,7 +229,7 @@ fn an_unknown_vary_field_exits_2_naming_it() {
         ("truth.nope=1", "truth.nope"),
         ("gait.cycles[9].samples=3", "gait.cycles[9]"),
     ] {
-        let out = kresling(&[
+        let (code, _, err) = kresling(&[
             "sweep",
             SMALL,
             "--seeds",
@@ -256,13 +239,12 @@ fn an_unknown_vary_field_exits_2_naming_it() {
             "--out",
             s(&d),
         ]);
-        assert_eq!(out.status.code(), Some(2), "{flag}");
-        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(code, 2, "{flag}");
         assert!(err.contains(name), "{flag}: {err}");
     }
     // not a number; a bad flag; a whole-number field with fractions
     for flag in ["name=1", "pipe.radius", "gait.samples_per_cycle=10..11:3"] {
-        let out = kresling(&[
+        let (code, _, _) = kresling(&[
             "sweep",
             SMALL,
             "--seeds",
@@ -272,7 +254,7 @@ fn an_unknown_vary_field_exits_2_naming_it() {
             "--out",
             s(&d),
         ]);
-        assert_eq!(out.status.code(), Some(2), "{flag}");
+        assert_eq!(code, 2, "{flag}");
     }
     assert!(!d.exists(), "nothing is written for bad input");
 }
@@ -323,16 +305,16 @@ fn resume_skips_finished_runs() {
     // resuming with another plan is refused
     let mut b = a.clone();
     b[3] = "4".into();
-    let out = kresling(&b.iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("different sweep"));
+    let (code, _, err) = kresling(&b.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(code, 2);
+    assert!(err.contains("different sweep"));
 }
 
 #[test]
 fn ctrl_c_leaves_complete_files_for_the_finished_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("int");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kresling"))
+    let mut child = cli::command()
         .args([
             "sweep",
             "scenes/estimate-climb.toml",
@@ -450,7 +432,7 @@ fn estimator_metrics_are_swept_and_estimators_can_be_chosen() {
         out.join("plots/hist-estimators.ekf.rmse_position.png")
             .is_file()
     );
-    let bad = kresling(&[
+    let (code, _, err) = kresling(&[
         "sweep",
         "scenes/estimate-climb.toml",
         "--seeds",
@@ -461,6 +443,6 @@ fn estimator_metrics_are_swept_and_estimators_can_be_chosen() {
         "--out",
         s(&d.path().join("bad")),
     ]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("kalman"));
+    assert_eq!(code, 2);
+    assert!(err.contains("kalman"));
 }

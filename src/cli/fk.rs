@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 use kresling::RobotModel;
-use kresling::kinematics::{self, Tendons};
+use kresling::kinematics::{self, ChainPose, Jacobian, Tendons};
 use nalgebra::Isometry3;
 use serde_json::{Value, json};
 
@@ -68,6 +68,21 @@ fn pose_json(p: &Isometry3<f64>) -> Value {
 
 pub fn run(a: FkArgs) -> anyhow::Result<ExitCode> {
     let model = RobotModel::load(&a.model)?;
+    let tendons = checked_tendons(&a, &model)?;
+    let chain = kinematics::forward(&model.sections, &tendons, &Isometry3::identity())
+        .context("forward kinematics")?;
+    if a.json {
+        print_json(&a, &model, &tendons, &chain)?;
+    } else {
+        print_table(&a, &model, &tendons, &chain)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The `--tendons` groups, one per section, after the flag checks: the
+/// group count, `--samples` and (without `--allow-out-of-range`) the
+/// model's tendon ranges.
+fn checked_tendons(a: &FkArgs, model: &RobotModel) -> anyhow::Result<Vec<Tendons>> {
     let tendons: Vec<Tendons> = a
         .tendons
         .iter()
@@ -103,107 +118,133 @@ pub fn run(a: FkArgs) -> anyhow::Result<ExitCode> {
             .into());
         }
     }
-    let chain = kinematics::forward(&model.sections, &tendons, &Isometry3::identity())
-        .context("forward kinematics")?;
+    Ok(tendons)
+}
+
+/// The tip Jacobian at the base frame (6 × 3N).
+fn jacobian(model: &RobotModel, tendons: &[Tendons]) -> anyhow::Result<Jacobian> {
+    let (_, j) = kinematics::tip_jacobian(&model.sections, tendons, &Isometry3::identity())?;
+    Ok(j)
+}
+
+/// `--json`: the sections, the tip, and the backbone and Jacobian when asked.
+fn print_json(
+    a: &FkArgs,
+    model: &RobotModel,
+    tendons: &[Tendons],
+    chain: &ChainPose,
+) -> anyhow::Result<()> {
     let tip = chain.tip();
     let (roll, pitch, yaw) = tip.rotation.euler_angles();
-    if a.json {
-        let sections: Vec<Value> = chain
-            .sections
-            .iter()
-            .zip(&tendons)
-            .map(|(s, l)| {
-                json!({
-                    "tendons": l,
-                    "theta": s.arc.theta(),
-                    "phi": s.arc.phi(),
-                    "arc_length": s.arc.s,
-                    "kappa": s.arc.kappa(),
-                    "arc_end": pose_json(&s.arc_end),
-                    "end": pose_json(&s.end),
-                })
+    let sections: Vec<Value> = chain
+        .sections
+        .iter()
+        .zip(tendons)
+        .map(|(s, l)| {
+            json!({
+                "tendons": l,
+                "theta": s.arc.theta(),
+                "phi": s.arc.phi(),
+                "arc_length": s.arc.s,
+                "kappa": s.arc.kappa(),
+                "arc_end": pose_json(&s.arc_end),
+                "end": pose_json(&s.end),
             })
-            .collect();
-        let mut tip_json = pose_json(&tip);
-        tip_json["rpy"] = json!([roll, pitch, yaw]);
-        let mut out = json!({
-            "model": model.name,
-            "units": "SI (m, rad); quaternion [w, x, y, z]; rpy ZYX",
-            "sections": sections,
-            "tip": tip_json,
-        });
-        if let Some(k) = a.samples {
-            let pts: Vec<[f64; 3]> = chain.backbone(k).iter().map(|p| [p.x, p.y, p.z]).collect();
-            out["backbone"] = json!(pts);
-        }
-        if a.jacobian {
-            let (_, j) =
-                kinematics::tip_jacobian(&model.sections, &tendons, &Isometry3::identity())?;
-            let rows: Vec<Vec<f64>> = (0..6).map(|r| j.row(r).iter().copied().collect()).collect();
-            out["jacobian"] = json!(rows);
-        }
-        println!("{}", serde_json::to_string_pretty(&out)?);
-    } else {
-        println!("model {} ({} section(s))", model.name, model.sections.len());
+        })
+        .collect();
+    let mut tip_json = pose_json(&tip);
+    tip_json["rpy"] = json!([roll, pitch, yaw]);
+    let mut out = json!({
+        "model": model.name,
+        "units": "SI (m, rad); quaternion [w, x, y, z]; rpy ZYX",
+        "sections": sections,
+        "tip": tip_json,
+    });
+    if let Some(k) = a.samples {
+        let pts: Vec<[f64; 3]> = chain.backbone(k).iter().map(|p| [p.x, p.y, p.z]).collect();
+        out["backbone"] = json!(pts);
+    }
+    if a.jacobian {
+        let j = jacobian(model, tendons)?;
+        let rows: Vec<Vec<f64>> = (0..6).map(|r| j.row(r).iter().copied().collect()).collect();
+        out["jacobian"] = json!(rows);
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// The table: one row per section, the tip pose, and the backbone and
+/// Jacobian when asked.
+fn print_table(
+    a: &FkArgs,
+    model: &RobotModel,
+    tendons: &[Tendons],
+    chain: &ChainPose,
+) -> anyhow::Result<()> {
+    println!("model {} ({} section(s))", model.name, model.sections.len());
+    println!(
+        "{:>3}  {:>28}  {:>10} {:>10} {:>10} {:>10}  {:>32}",
+        "sec",
+        "tendons l1,l2,l3 [m]",
+        "theta[rad]",
+        "phi[rad]",
+        "s[m]",
+        "kappa[1/m]",
+        "end position x,y,z [m]"
+    );
+    for (k, (s, l)) in chain.sections.iter().zip(tendons).enumerate() {
+        let p = s.end.translation.vector;
         println!(
-            "{:>3}  {:>28}  {:>10} {:>10} {:>10} {:>10}  {:>32}",
-            "sec",
-            "tendons l1,l2,l3 [m]",
-            "theta[rad]",
-            "phi[rad]",
-            "s[m]",
-            "kappa[1/m]",
-            "end position x,y,z [m]"
+            "{:>3}  {:>28}  {:>10.6} {:>10.6} {:>10.6} {:>10.4}  {:>10.7} {:>10.7} {:>10.7}",
+            k + 1,
+            format!("{:.5},{:.5},{:.5}", l[0], l[1], l[2]),
+            s.arc.theta(),
+            s.arc.phi(),
+            s.arc.s,
+            s.arc.kappa(),
+            p.x,
+            p.y,
+            p.z
         );
-        for (k, (s, l)) in chain.sections.iter().zip(&tendons).enumerate() {
-            let p = s.end.translation.vector;
-            println!(
-                "{:>3}  {:>28}  {:>10.6} {:>10.6} {:>10.6} {:>10.4}  {:>10.7} {:>10.7} {:>10.7}",
-                k + 1,
-                format!("{:.5},{:.5},{:.5}", l[0], l[1], l[2]),
-                s.arc.theta(),
-                s.arc.phi(),
-                s.arc.s,
-                s.arc.kappa(),
-                p.x,
-                p.y,
-                p.z
-            );
-        }
-        let p = tip.translation.vector;
-        let q = tip.rotation.quaternion();
-        println!(
-            "tip position [m]        x {:.7}  y {:.7}  z {:.7}",
-            p.x, p.y, p.z
-        );
-        println!(
-            "tip quaternion [w,x,y,z] {:.7} {:.7} {:.7} {:.7}",
-            q.w, q.i, q.j, q.k
-        );
-        println!(
-            "tip roll/pitch/yaw ZYX   {:.6} {:.6} {:.6} rad  ({:.3}° {:.3}° {:.3}°)",
-            roll,
-            pitch,
-            yaw,
-            roll.to_degrees(),
-            pitch.to_degrees(),
-            yaw.to_degrees()
-        );
-        if let Some(k) = a.samples {
-            println!("backbone [m] ({k} points per section, world frame):");
-            for p in chain.backbone(k) {
-                println!("  {:.7} {:.7} {:.7}", p.x, p.y, p.z);
-            }
-        }
-        if a.jacobian {
-            let (_, j) =
-                kinematics::tip_jacobian(&model.sections, &tendons, &Isometry3::identity())?;
-            println!("tip Jacobian (rows vx vy vz [m/m], wx wy wz [rad/m]; base frame):");
-            for r in 0..6 {
-                let row: Vec<String> = j.row(r).iter().map(|x| format!("{x:>10.5}")).collect();
-                println!("  {}", row.join(" "));
-            }
+    }
+    print_tip(&chain.tip());
+    if let Some(k) = a.samples {
+        println!("backbone [m] ({k} points per section, world frame):");
+        for p in chain.backbone(k) {
+            println!("  {:.7} {:.7} {:.7}", p.x, p.y, p.z);
         }
     }
-    Ok(ExitCode::SUCCESS)
+    if a.jacobian {
+        let j = jacobian(model, tendons)?;
+        println!("tip Jacobian (rows vx vy vz [m/m], wx wy wz [rad/m]; base frame):");
+        for r in 0..6 {
+            let row: Vec<String> = j.row(r).iter().map(|x| format!("{x:>10.5}")).collect();
+            println!("  {}", row.join(" "));
+        }
+    }
+    Ok(())
+}
+
+/// The table's tip lines: position, quaternion and roll/pitch/yaw.
+fn print_tip(tip: &Isometry3<f64>) {
+    let (roll, pitch, yaw) = tip.rotation.euler_angles();
+    let p = tip.translation.vector;
+    let q = tip.rotation.quaternion();
+    println!(
+        "tip position [m]        x {:.7}  y {:.7}  z {:.7}",
+        p.x, p.y, p.z
+    );
+    println!(
+        "tip quaternion [w,x,y,z] {:.7} {:.7} {:.7} {:.7}",
+        q.w, q.i, q.j, q.k
+    );
+    println!(
+        "tip roll/pitch/yaw ZYX   {:.6} {:.6} {:.6} rad  ({:.3}° {:.3}° {:.3}°)",
+        roll,
+        pitch,
+        yaw,
+        roll.to_degrees(),
+        pitch.to_degrees(),
+        yaw.to_degrees()
+    );
 }

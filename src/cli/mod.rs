@@ -1,6 +1,7 @@
 //! Subcommands.
 
 mod check;
+mod compare;
 mod fk;
 mod render;
 mod run;
@@ -42,7 +43,7 @@ enum Command {
     /// Run a scene: gait, contact, outputs.
     Run(run::RunArgs),
     /// Run a scene with both contact models and compare them.
-    Compare(run::CompareArgs),
+    Compare(compare::CompareArgs),
     /// Redraw the images and report of a run or compare output folder.
     Render(render::RenderArgs),
     /// Monte Carlo sweep: many seeded, varied runs of a scene in parallel,
@@ -58,7 +59,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fk(a) => fk::run(a),
         Command::Check(a) => check::run(a),
         Command::Run(a) => run::run(a),
-        Command::Compare(a) => run::compare(a),
+        Command::Compare(a) => compare::compare(a),
         Command::Render(a) => render::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::SweepMerge(a) => sweep::merge(a),

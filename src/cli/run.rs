@@ -1,4 +1,4 @@
-//! `kresling run SCENE` and `kresling compare SCENE`.
+//! `kresling run SCENE`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -7,10 +7,8 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
-use kresling::locomotion::sim::{EventKind, Run};
 use kresling::output::summary::Summary;
 use kresling::run;
-use serde_json::json;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum ContactArg {
@@ -58,22 +56,8 @@ pub struct RunArgs {
     export_graph: Option<PathBuf>,
 }
 
-#[derive(Debug, Args)]
-pub struct CompareArgs {
-    /// Scene file (TOML).
-    scene: PathBuf,
-    /// Output folder (default out/<scene name>-compare/).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    quiet: bool,
-    /// Skip the renders (images, GIF, report.html).
-    #[arg(long)]
-    no_render: bool,
-}
-
-fn bar(quiet: bool, total: usize, label: &str) -> ProgressBar {
+/// A progress bar of `total` cycles, hidden when `quiet`.
+pub(super) fn bar(quiet: bool, total: usize, label: &str) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
     }
@@ -85,13 +69,6 @@ fn bar(quiet: bool, total: usize, label: &str) -> ProgressBar {
     );
     pb.set_prefix(label.to_string());
     pb
-}
-
-fn simulate(scene: &Scene, kind: ModelKind, quiet: bool) -> anyhow::Result<(Run, Summary)> {
-    let pb = bar(quiet, scene.gait.cycles.len(), kind.name());
-    let r = run::simulate(scene, kind, |done, _| pb.set_position(done as u64))?;
-    pb.finish_and_clear();
-    Ok(r)
 }
 
 fn print_summary(s: &Summary, dir: &Path) {
@@ -120,7 +97,8 @@ fn print_summary(s: &Summary, dir: &Path) {
     println!("  outputs in {}", dir.display());
 }
 
-fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Scene> {
+/// The scene at `path`, its seed replaced by `seed` when given.
+pub(super) fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Scene> {
     let mut scene = Scene::load(path)?;
     if let Some(s) = seed {
         scene.seed = s;
@@ -251,171 +229,4 @@ fn print_estimators(s: &Summary, seeds: usize) {
             f(v, "nees_in_bounds", 1.0, 3),
         );
     }
-}
-
-fn switch_samples(r: &Run) -> Vec<usize> {
-    r.events
-        .iter()
-        .filter(|e| e.kind == EventKind::Switch)
-        .map(|e| e.sample)
-        .collect()
-}
-
-/// Bodies that ever touched the wall, by id.
-fn touched(r: &Run) -> std::collections::BTreeSet<String> {
-    r.events
-        .iter()
-        .filter(|e| e.kind == EventKind::ContactStart)
-        .filter_map(|e| e.link.map(|l| r.layout.ids[l].clone()))
-        .collect()
-}
-
-pub fn compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
-    let scene = load(&a.scene, None)?;
-    if scene.pipe.as_ref().is_some_and(|p| p.geometry.is_none()) {
-        return Err(super::BadInput(format!(
-            "{}: compare needs a straight or bent pipe (a mesh pipe has no analytic model)",
-            a.scene.display()
-        ))
-        .into());
-    }
-    let dir = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-compare", scene.name)));
-    let mut results = Vec::new();
-    for kind in [ModelKind::Analytic, ModelKind::Physics] {
-        let mut sc = scene.clone();
-        sc.contact.model = kind;
-        let (r, s) = simulate(&sc, kind, a.quiet)?;
-        run::write_outputs(&dir.join(kind.name()), &sc, &r, &s)?;
-        kresling::render::write_inputs(&dir.join(kind.name()), &sc)?;
-        results.push((r, s));
-    }
-    let (ra, sa) = &results[0];
-    let (rp, sp) = &results[1];
-    let n = ra.samples.len().min(rp.samples.len());
-    let mut max_diff: f64 = 0.0;
-    for i in 0..n {
-        for (x, y) in [
-            (&ra.samples[i].bottom, &rp.samples[i].bottom),
-            (&ra.samples[i].top, &rp.samples[i].top),
-        ] {
-            max_diff = max_diff.max((x.translation.vector - y.translation.vector).norm());
-        }
-    }
-    let sw_a = switch_samples(ra);
-    let sw_p = switch_samples(rp);
-    let ta = touched(ra);
-    let tp = touched(rp);
-    let only_a: Vec<&String> = ta.difference(&tp).collect();
-    let only_p: Vec<&String> = tp.difference(&ta).collect();
-    let pairs: Vec<serde_json::Value> = (0..sw_a.len().max(sw_p.len()))
-        .map(|i| json!({"cycle": i + 1, "analytic": sw_a.get(i), "physics": sw_p.get(i)}))
-        .collect();
-    let halts = |r: &Run| -> Vec<serde_json::Value> {
-        r.cycles
-            .iter()
-            .map(|c| json!({"cycle": c.cycle, "halted": c.halted, "link": c.halt_link.map(|l| r.layout.ids[l].clone()), "sample": c.last_sample}))
-            .collect()
-    };
-    // contacts the scene's rule let through: bodies that touched the wall
-    // but may not halt a cycle (for the tip rule: everything but the free end)
-    let missed = |r: &Run| -> Vec<serde_json::Value> {
-        let mut out = Vec::new();
-        for c in &r.cycles {
-            let first = r
-                .cycles
-                .iter()
-                .take_while(|x| x.cycle < c.cycle)
-                .last()
-                .map_or(1, |x| x.last_sample + 1);
-            let free = match c.anchored {
-                kresling::locomotion::gait::End::Bottom => r.layout.top(),
-                kresling::locomotion::gait::End::Top => 0,
-            };
-            let mut worst: std::collections::BTreeMap<usize, f64> =
-                std::collections::BTreeMap::new();
-            for smp in
-                &r.samples[first.min(r.samples.len())..=c.last_sample.min(r.samples.len() - 1)]
-            {
-                for (b, cl) in smp.clearances.iter().enumerate() {
-                    let may_halt = scene.contact.rule.bodies
-                        == kresling::locomotion::gait::Bodies::Whole
-                        || b == free;
-                    if !may_halt && *cl <= 0.0 {
-                        let e = worst.entry(b).or_insert(0.0);
-                        *e = e.max(-cl);
-                    }
-                }
-            }
-            for (b, depth) in worst {
-                out.push(
-                    json!({"cycle": c.cycle, "link": r.layout.ids[b], "max_penetration": depth}),
-                );
-            }
-        }
-        out
-    };
-    let missed_a = missed(ra);
-    let missed_p = missed(rp);
-    let out = json!({
-        "scene": scene.name,
-        "analytic": sa,
-        "physics": sp,
-        "switch_samples": pairs,
-        "halts": {"analytic": halts(ra), "physics": halts(rp)},
-        "compared_samples": n,
-        "max_position_difference": max_diff,
-        "contacts_only_analytic": only_a,
-        "contacts_only_physics": only_p,
-        "missed_by_rule": {"rule": scene.contact.rule.bodies.name(), "analytic": missed_a, "physics": missed_p},
-    });
-    run::write(
-        &dir.join("comparison.json"),
-        format!("{}\n", serde_json::to_string_pretty(&out)?).as_bytes(),
-    )?;
-    println!(
-        "compare {}  ({} bodies: {})",
-        scene.name,
-        scene.contact.rule.bodies.name(),
-        dir.display()
-    );
-    println!("{:>6} {:>10} {:>10}", "cycle", "analytic", "physics");
-    for (i, p) in pairs.iter().enumerate() {
-        let f = |v: &serde_json::Value| v.as_u64().map_or("-".to_string(), |x| x.to_string());
-        println!(
-            "{:>6} {:>10} {:>10}",
-            i + 1,
-            f(&p["analytic"]),
-            f(&p["physics"])
-        );
-    }
-    println!(
-        "final top height: analytic {:.4} m, physics {:.4} m; max position difference {:.6} m",
-        sa.final_top_height, sp.final_top_height, max_diff
-    );
-    println!(
-        "max penetration: analytic {:.6} m, physics {:.6} m; wall time {:.3} s vs {:.3} s",
-        sa.max_penetration, sp.max_penetration, sa.wall_time_s, sp.wall_time_s
-    );
-    for (name, m) in [("analytic", &missed_a), ("physics", &missed_p)] {
-        if !m.is_empty() {
-            println!(
-                "{name}: {} wall contact(s) that the {} rule does not check, e.g. {} in cycle {} ({:.6} m deep)",
-                m.len(),
-                scene.contact.rule.bodies.name(),
-                m[0]["link"].as_str().unwrap_or(""),
-                m[0]["cycle"],
-                m[0]["max_penetration"].as_f64().unwrap_or(0.0)
-            );
-        }
-    }
-    if !only_a.is_empty() || !only_p.is_empty() {
-        println!("contacts seen by one model only: analytic {only_a:?}, physics {only_p:?}");
-    }
-    if !a.no_render {
-        let files = kresling::render::render_compare(&dir).map_err(super::render::err)?;
-        println!("{} render(s) and reports in {}", files.len(), dir.display());
-    }
-    Ok(ExitCode::SUCCESS)
 }

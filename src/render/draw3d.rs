@@ -318,27 +318,7 @@ impl Drawing {
 
     /// Render into an existing raster (several viewports in one image).
     pub fn render_into(&self, r: &mut Raster, cam: &Camera, ss: usize) {
-        let s = ss as f64;
-        let proj = |p: &Point3<f64>| cam.project(p).map(|(x, y, z)| (x * s, y * s, z));
-        let light = |p: &Point3<f64>, n: &Vector3<f64>, base: Rgb, shine: f32| -> Rgb {
-            let v = cam.to_eye(p);
-            let n = if n.dot(&v) < 0.0 { -n } else { *n };
-            let l = (v * 0.6 + cam.up * 0.5 - cam.right * 0.65).normalize();
-            let diff = n.dot(&l).max(0.0) as f32;
-            let head = n.dot(&v).max(0.0) as f32;
-            let hv = (l + v).normalize();
-            let spec = (n.dot(&hv).max(0.0) as f32).powi(32) * shine;
-            let k = 0.20 + 0.72 * diff + 0.16 * head;
-            [base[0] * k + spec, base[1] * k + spec, base[2] * k + spec]
-        };
-        let vtx = |p: &Point3<f64>, c: Rgb| {
-            proj(p).map(|(x, y, z)| Vtx {
-                x: x as f32,
-                y: y as f32,
-                z: z as f32,
-                c,
-            })
-        };
+        let view = View { cam, ss };
         // 1. opaque triangles
         let mut transparent = Vec::new();
         for t in &self.tris {
@@ -346,100 +326,25 @@ impl Drawing {
                 transparent.push(t);
                 continue;
             }
-            let v: Option<Vec<Vtx>> = (0..3)
-                .map(|i| vtx(&t.p[i], light(&t.p[i], &t.n[i], t.color, t.shine)))
-                .collect();
-            if let Some(v) = v {
-                r.triangle(&[v[0], v[1], v[2]], 1.0, true);
+            if let Some(v) = view.lit(t) {
+                r.triangle(&v, 1.0, true);
             }
         }
         // 2. lines and markers, pulled a little toward the eye so that lines
         // lying on a surface are not lost in it
-        let bias_px = 1.5;
-        let pull = |p: &Point3<f64>| -> Point3<f64> {
-            p + cam.to_eye(p) * (bias_px / cam.px_per_m(p).max(1e-9))
-        };
         for l in &self.lines {
-            let (Some(a), Some(b)) = (vtx(&pull(&l.a), l.color), vtx(&pull(&l.b), l.color)) else {
-                continue;
-            };
-            let wpx = l.width * ss as f32;
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let len = (dx * dx + dy * dy).sqrt();
-            let mut end = b;
-            if l.arrow && len > 1e-3 {
-                let hl = (wpx * 4.0).min(len * 0.6);
-                let hw = wpx * 2.2;
-                let (ux, uy) = (dx / len, dy / len);
-                let base = Vtx {
-                    x: b.x - ux * hl,
-                    y: b.y - uy * hl,
-                    ..b
-                };
-                let tip = Vtx { z: b.z, ..b };
-                let left = Vtx {
-                    x: base.x - uy * hw,
-                    y: base.y + ux * hw,
-                    ..base
-                };
-                let right = Vtx {
-                    x: base.x + uy * hw,
-                    y: base.y - ux * hw,
-                    ..base
-                };
-                r.triangle(&[tip, left, right], 1.0, true);
-                end = base;
-            }
-            match l.dash {
-                None => r.line(a, end, wpx, !l.arrow),
-                Some(d) => {
-                    let d = d * ss as f32;
-                    let n = ((len / d).ceil() as usize).max(1);
-                    for i in (0..n).step_by(2) {
-                        let f0 = i as f32 / n as f32;
-                        let f1 = ((i + 1) as f32 / n as f32).min(1.0);
-                        let at = |f: f32| Vtx {
-                            x: a.x + f * dx,
-                            y: a.y + f * dy,
-                            z: a.z + f * (b.z - a.z),
-                            c: a.c,
-                        };
-                        r.line(at(f0), at(f1), wpx, false);
-                    }
-                }
-            }
+            view.line(r, l);
         }
-        let draw_mark = |r: &mut Raster, m: &Mark| {
-            if let Some(mut c) = vtx(&pull(&pull(&m.p)), [0.05, 0.05, 0.05]) {
-                if m.on_top {
-                    c.z = -1e30;
-                }
-                let rr = m.r * ss as f32;
-                r.disc(c, rr + 1.2 * ss as f32, 1.0);
-                r.disc(
-                    Vtx {
-                        z: if m.on_top { -2e30 } else { c.z - 1e-5 },
-                        c: m.color,
-                        ..c
-                    },
-                    rr,
-                    1.0,
-                );
-            }
-        };
         for m in self.marks.iter().filter(|m| !m.on_top) {
-            draw_mark(r, m);
+            view.mark(r, m);
         }
         // 3. transparent triangles back to front, blended, no depth write
         let mut tv: Vec<([Vtx; 3], f32, f32)> = transparent
             .iter()
             .filter_map(|t| {
-                let v: Option<Vec<Vtx>> = (0..3)
-                    .map(|i| vtx(&t.p[i], light(&t.p[i], &t.n[i], t.color, t.shine)))
-                    .collect();
-                v.map(|v| {
+                view.lit(t).map(|v| {
                     let depth = (v[0].z + v[1].z + v[2].z) / 3.0;
-                    ([v[0], v[1], v[2]], t.alpha, depth)
+                    (v, t.alpha, depth)
                 })
             })
             .collect();
@@ -448,7 +353,7 @@ impl Drawing {
             r.triangle(v, *a, false);
         }
         for m in self.marks.iter().filter(|m| m.on_top) {
-            draw_mark(r, m);
+            view.mark(r, m);
         }
     }
 
@@ -462,4 +367,144 @@ impl Drawing {
             })
             .collect()
     }
+}
+
+/// One camera's view into a raster at `ss`× supersampling: projection to
+/// raster px, lighting, and the pull of lines and markers toward the eye.
+struct View<'c> {
+    cam: &'c Camera,
+    ss: usize,
+}
+
+impl View<'_> {
+    /// Pull toward the eye (final px) of lines and markers.
+    const BIAS_PX: f64 = 1.5;
+
+    /// Raster position and depth of a world point.
+    fn proj(&self, p: &Point3<f64>) -> Option<(f64, f64, f64)> {
+        let s = self.ss as f64;
+        self.cam.project(p).map(|(x, y, z)| (x * s, y * s, z))
+    }
+
+    /// The colour of a surface point: ambient, a diffuse key light above
+    /// left of the eye, a head light and a specular highlight.
+    fn light(&self, p: &Point3<f64>, n: &Vector3<f64>, base: Rgb, shine: f32) -> Rgb {
+        let cam = self.cam;
+        let v = cam.to_eye(p);
+        let n = if n.dot(&v) < 0.0 { -n } else { *n };
+        let l = (v * 0.6 + cam.up * 0.5 - cam.right * 0.65).normalize();
+        let diff = n.dot(&l).max(0.0) as f32;
+        let head = n.dot(&v).max(0.0) as f32;
+        let hv = (l + v).normalize();
+        let spec = (n.dot(&hv).max(0.0) as f32).powi(32) * shine;
+        let k = 0.20 + 0.72 * diff + 0.16 * head;
+        [base[0] * k + spec, base[1] * k + spec, base[2] * k + spec]
+    }
+
+    /// A raster vertex of colour `c`, `None` behind the eye.
+    fn vtx(&self, p: &Point3<f64>, c: Rgb) -> Option<Vtx> {
+        self.proj(p).map(|(x, y, z)| Vtx {
+            x: x as f32,
+            y: y as f32,
+            z: z as f32,
+            c,
+        })
+    }
+
+    /// A triangle's lit raster corners, `None` when one is behind the eye.
+    fn lit(&self, t: &Tri) -> Option<[Vtx; 3]> {
+        let v: Option<Vec<Vtx>> = (0..3)
+            .map(|i| self.vtx(&t.p[i], self.light(&t.p[i], &t.n[i], t.color, t.shine)))
+            .collect();
+        v.map(|v| [v[0], v[1], v[2]])
+    }
+
+    /// `p` moved [`Self::BIAS_PX`] toward the eye.
+    fn pull(&self, p: &Point3<f64>) -> Point3<f64> {
+        let cam = self.cam;
+        p + cam.to_eye(p) * (Self::BIAS_PX / cam.px_per_m(p).max(1e-9))
+    }
+
+    /// A line, solid or dashed, with its arrowhead.
+    fn line(&self, r: &mut Raster, l: &Line) {
+        let ss = self.ss;
+        let (Some(a), Some(b)) = (
+            self.vtx(&self.pull(&l.a), l.color),
+            self.vtx(&self.pull(&l.b), l.color),
+        ) else {
+            return;
+        };
+        let wpx = l.width * ss as f32;
+        let (dx, dy) = (b.x - a.x, b.y - a.y);
+        let len = (dx * dx + dy * dy).sqrt();
+        let mut end = b;
+        if l.arrow && len > 1e-3 {
+            end = arrowhead(r, b, (dx / len, dy / len), len, wpx);
+        }
+        match l.dash {
+            None => r.line(a, end, wpx, !l.arrow),
+            Some(d) => {
+                let d = d * ss as f32;
+                let n = ((len / d).ceil() as usize).max(1);
+                for i in (0..n).step_by(2) {
+                    let f0 = i as f32 / n as f32;
+                    let f1 = ((i + 1) as f32 / n as f32).min(1.0);
+                    let at = |f: f32| Vtx {
+                        x: a.x + f * dx,
+                        y: a.y + f * dy,
+                        z: a.z + f * (b.z - a.z),
+                        c: a.c,
+                    };
+                    r.line(at(f0), at(f1), wpx, false);
+                }
+            }
+        }
+    }
+
+    /// A marker: a dark disc with the coloured one on it (over everything
+    /// when `on_top`).
+    fn mark(&self, r: &mut Raster, m: &Mark) {
+        let ss = self.ss;
+        if let Some(mut c) = self.vtx(&self.pull(&self.pull(&m.p)), [0.05, 0.05, 0.05]) {
+            if m.on_top {
+                c.z = -1e30;
+            }
+            let rr = m.r * ss as f32;
+            r.disc(c, rr + 1.2 * ss as f32, 1.0);
+            r.disc(
+                Vtx {
+                    z: if m.on_top { -2e30 } else { c.z - 1e-5 },
+                    c: m.color,
+                    ..c
+                },
+                rr,
+                1.0,
+            );
+        }
+    }
+}
+
+/// The arrowhead at `b` of a line of direction `(ux, uy)`, `len` px long
+/// and `wpx` px wide; returns where the shaft ends (the head's base).
+fn arrowhead(r: &mut Raster, b: Vtx, (ux, uy): (f32, f32), len: f32, wpx: f32) -> Vtx {
+    let hl = (wpx * 4.0).min(len * 0.6);
+    let hw = wpx * 2.2;
+    let base = Vtx {
+        x: b.x - ux * hl,
+        y: b.y - uy * hl,
+        ..b
+    };
+    let tip = Vtx { z: b.z, ..b };
+    let left = Vtx {
+        x: base.x - uy * hw,
+        y: base.y + ux * hw,
+        ..base
+    };
+    let right = Vtx {
+        x: base.x + uy * hw,
+        y: base.y - ux * hw,
+        ..base
+    };
+    r.triangle(&[tip, left, right], 1.0, true);
+    base
 }
