@@ -5,6 +5,10 @@
 //!   `clearance = pipe radius − (distance from the centreline + body radius)`;
 //! * [`physics::PhysicsContact`]: rapier3d link bodies against a static
 //!   triangle-mesh wall.
+//!
+//! The third model, [`dynamic`], is not a [`ContactModel`]: rapier moves the
+//! body itself (mass, compliance, gravity, friction), so it keeps state and
+//! runs its own loop (`locomotion::dynamic`).
 
 pub mod analytic;
 pub mod dynamic;
@@ -28,6 +32,9 @@ pub enum ModelKind {
     Analytic,
     /// rapier3d contacts against a meshed wall.
     Physics,
+    /// rapier3d as a dynamics engine: the body free, with mass, compliance,
+    /// gravity and friction ([`dynamic`]).
+    Dynamic,
 }
 
 impl ModelKind {
@@ -36,6 +43,7 @@ impl ModelKind {
         match self {
             ModelKind::Analytic => "analytic",
             ModelKind::Physics => "physics",
+            ModelKind::Dynamic => "dynamic",
         }
     }
 }

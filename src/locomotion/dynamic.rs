@@ -233,11 +233,12 @@ fn placement(
 }
 
 /// Run the gait with the dynamic model. `progress(done, total)` is called
-/// once per cycle.
+/// once per cycle. The run's [`Run::dynamics`] holds the forces, slips and
+/// outcome.
 pub fn simulate(
     setup: &DynamicSetup<'_>,
     mut progress: impl FnMut(usize, usize),
-) -> Result<(Run, DynamicRecord), DynamicRunError> {
+) -> Result<Run, DynamicRunError> {
     let mut st = State::new(setup)?;
     st.settle();
     st.record_sample(false);
@@ -261,7 +262,9 @@ pub fn simulate(
         progress(ci + 1, total);
     }
     st.close_phase();
-    Ok((st.run, st.rec))
+    let mut run = st.run;
+    run.dynamics = Some(st.rec);
+    Ok(run)
 }
 
 impl<'a> State<'a> {
@@ -270,11 +273,14 @@ impl<'a> State<'a> {
         let chain = PrbChain::new(model, setup.payload);
         let mut clearance = match setup.wall {
             Some(mesh) => {
-                let caps = chain_capsules(&chain, &chain.poses(&setup.initial, &{
-                    let mut t = Vec::new();
-                    chain.targets(model, &model.rest(), &mut t);
-                    t
-                }));
+                let caps = chain_capsules(
+                    &chain,
+                    &chain.poses(&setup.initial, &{
+                        let mut t = Vec::new();
+                        chain.targets(model, &model.rest(), &mut t);
+                        t
+                    }),
+                );
                 Some(PhysicsContact::with_bound(
                     mesh,
                     &caps,
@@ -325,6 +331,7 @@ impl<'a> State<'a> {
                 events: Vec::new(),
                 cycles: Vec::new(),
                 evaluations: 0,
+                dynamics: None,
             },
             rec: DynamicRecord {
                 forces: Vec::new(),
@@ -421,8 +428,12 @@ impl<'a> State<'a> {
         for i in 1..=n {
             let f = i as f64 / n as f64;
             self.step_targets.clear();
-            self.step_targets
-                .extend(self.targets.iter().zip(&self.next).map(|(a, b)| lerp(a, b, f)));
+            self.step_targets.extend(
+                self.targets
+                    .iter()
+                    .zip(&self.next)
+                    .map(|(a, b)| lerp(a, b, f)),
+            );
             self.world.set_targets(&self.step_targets);
             self.world.step();
             self.rec.steps += 1;
@@ -482,7 +493,11 @@ impl<'a> State<'a> {
                         EventKind::ContactEnd
                     },
                     link: Some(b),
-                    detail: if index == 0 { "at start".into() } else { String::new() },
+                    detail: if index == 0 {
+                        "at start".into()
+                    } else {
+                        String::new()
+                    },
                 });
                 self.prev_contact[b] = c;
             }

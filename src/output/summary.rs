@@ -51,6 +51,9 @@ pub struct Summary {
     pub wall_contacts: usize,
     /// Contact-model evaluations (samples + bisection steps).
     pub evaluations: usize,
+    /// Forces, slip, fall and efficiency (dynamic model only).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<DynamicSummary>,
     /// Wall-clock time of the simulation (s). Not in `summary.json`, which
     /// is reproducible byte for byte: [`crate::run::write_outputs`] puts it in
     /// `timing.json`.
@@ -64,6 +67,75 @@ pub struct Summary {
     /// Estimation details: IMU, skipped estimators, seeds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimation: Option<EstimationInfo>,
+}
+
+/// What a dynamic-model run adds to `summary.json`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct DynamicSummary {
+    /// Every anchor was lost and the body dropped (the run ended there).
+    pub fell: bool,
+    /// Sample at which the fall was detected.
+    pub fall_sample: Option<usize>,
+    /// Largest wall normal force on any body at any sample (N).
+    pub max_normal_force: f64,
+    /// Σ over anchored phases of |the anchored disk's displacement along
+    /// the pipe axis| (m).
+    pub total_slip: f64,
+    /// Largest downward slip of an anchored disk in one phase (m, ≥ 0).
+    pub max_slip_down: f64,
+    /// Anchored phases.
+    pub anchored_phases: usize,
+    /// Bottom disk's progress along the centreline (m).
+    pub progress: f64,
+    /// The same gait's progress with the kinematic model (m).
+    pub kinematic_progress: f64,
+    /// `progress / kinematic_progress` (`null` when the kinematic gait
+    /// does not advance).
+    pub efficiency: Option<f64>,
+    /// Largest |friction| / (μ · normal) of any contact point (≤ 1: Coulomb).
+    pub max_coulomb_ratio: f64,
+    /// Mass of the robot and its payload (kg).
+    pub mass: f64,
+    /// Friction coefficient μ.
+    pub friction: f64,
+    /// Rapier steps taken (the settle included).
+    pub rapier_steps: usize,
+}
+
+/// The dynamic part of a summary.
+pub fn dynamic_summary(
+    scene: &Scene,
+    d: &crate::locomotion::dynamic::DynamicRecord,
+    progress: f64,
+    kinematic_progress: f64,
+) -> DynamicSummary {
+    let max_normal_force = d
+        .forces
+        .iter()
+        .flatten()
+        .map(|f| f.normal)
+        .fold(0.0, f64::max);
+    let max_coulomb_ratio = d
+        .forces
+        .iter()
+        .flatten()
+        .map(|f| f.coulomb_ratio)
+        .fold(0.0, f64::max);
+    DynamicSummary {
+        fell: d.fell,
+        fall_sample: d.fall_sample,
+        max_normal_force,
+        total_slip: d.phases.iter().map(|p| p.slip.abs()).sum(),
+        max_slip_down: d.phases.iter().map(|p| -p.slip).fold(0.0, f64::max),
+        anchored_phases: d.phases.len(),
+        progress,
+        kinematic_progress,
+        efficiency: (kinematic_progress > 0.0).then(|| progress / kinematic_progress),
+        max_coulomb_ratio,
+        mass: d.mass,
+        friction: scene.contact.dynamic.friction,
+        rapier_steps: d.steps,
+    }
 }
 
 /// Estimation details of a run or of a set of seeds.
@@ -155,5 +227,6 @@ pub fn summarise(
         wall_time_s,
         estimators: None,
         estimation: None,
+        dynamics: None,
     }
 }

@@ -119,3 +119,36 @@ pub fn events_csv(run: &Run) -> String {
     }
     s
 }
+
+/// `forces.csv` (dynamic model): one row per sample and rapier body:
+/// `sample, time (s), body, normal (N), friction (N), slip_speed (m/s),
+/// contact (0/1), penetration (m), px, py, pz (force-weighted contact
+/// point, m), fx, fy, fz (the wall's total force on the body, N)`.
+pub fn forces_csv(run: &Run, d: &crate::locomotion::dynamic::DynamicRecord) -> String {
+    let mut s = String::from(
+        "sample,time,body,normal,friction,slip_speed,contact,penetration,px,py,pz,fx,fy,fz\n",
+    );
+    for (x, forces) in run.samples.iter().zip(&d.forces) {
+        for (f, id) in forces.iter().zip(&d.body_ids) {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                x.index,
+                x.time,
+                id,
+                f.normal,
+                f.friction,
+                f.slip_speed,
+                u8::from(f.contact),
+                f.penetration,
+                f.point.x,
+                f.point.y,
+                f.point.z,
+                f.force.x,
+                f.force.y,
+                f.force.z
+            );
+        }
+    }
+    s
+}

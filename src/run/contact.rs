@@ -25,6 +25,7 @@ pub fn contact_model(scene: &Scene, model: ModelKind) -> Result<Box<dyn ContactM
             })),
         },
         ModelKind::Physics => Ok(Box::new(physics_contact(scene, true)?)),
+        ModelKind::Dynamic => Err(RunError::NotKinematic),
     }
 }
 

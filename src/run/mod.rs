@@ -5,6 +5,7 @@
 //! ([`crate::output`]).
 
 pub mod contact;
+pub mod dynamic;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -30,6 +31,12 @@ pub enum RunError {
     /// Building the wall failed.
     #[error("pipe wall: {0}")]
     Pipe(#[from] pipe::PipeError),
+    /// The dynamic model failed.
+    #[error(transparent)]
+    Dynamic(#[from] crate::locomotion::dynamic::DynamicRunError),
+    /// The dynamic model has no configuration-only contact evaluation.
+    #[error("the dynamic contact model runs its own loop, not a kinematic contact evaluation")]
+    NotKinematic,
     /// Writing outputs failed.
     #[error("writing {path}: {source}")]
     Io {
@@ -76,11 +83,24 @@ pub fn simulate(
     kind: ModelKind,
     progress: impl FnMut(usize, usize),
 ) -> Result<(Run, Summary), RunError> {
-    let mut cm = contact_model(scene, kind)?;
     let t0 = std::time::Instant::now();
-    let run = sim::simulate(&setup(scene), cm.as_mut(), progress)?;
+    let run = if kind == ModelKind::Dynamic {
+        dynamic::simulate(scene, progress)?
+    } else {
+        let mut cm = contact_model(scene, kind)?;
+        sim::simulate(&setup(scene), cm.as_mut(), progress)?
+    };
     let wall = t0.elapsed().as_secs_f64();
-    let summary = summary::summarise(scene, &setup(scene), kind, &run, wall);
+    let mut summary = summary::summarise(scene, &setup(scene), kind, &run, wall);
+    if let Some(d) = &run.dynamics {
+        let kin = dynamic::kinematic_progress(scene)?;
+        summary.dynamics = Some(summary::dynamic_summary(
+            scene,
+            d,
+            dynamic::progress(scene, &run),
+            kin,
+        ));
+    }
     Ok((run, summary))
 }
 
@@ -110,6 +130,12 @@ pub fn write_outputs(
         &dir.join("clearance.csv"),
         tables::clearance_csv(run).as_bytes(),
     )?;
+    if let Some(d) = &run.dynamics {
+        write(
+            &dir.join("forces.csv"),
+            tables::forces_csv(run, d).as_bytes(),
+        )?;
+    }
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
     let timing = serde_json::json!({ "wall_time_s": summary.wall_time_s });

@@ -6,7 +6,7 @@ use crate::contact::ModelKind;
 use crate::locomotion::gait::Bodies;
 use crate::locomotion::sim::Rule;
 
-use super::{ContactSpec, ScenePipe};
+use super::{ContactSpec, DynamicSpec, ScenePipe};
 
 /// The optional `[contact]` table, or the defaults.
 pub(super) fn read_contact(t: &Table<'_>) -> ContactSpec {
@@ -23,13 +23,15 @@ pub(super) fn read_contact(t: &Table<'_>) -> ContactSpec {
         facets: 64,
         axial_step: 0.005,
         prediction_distance: 1e-4,
+        dynamic: DynamicSpec::default(),
     })
 }
 
 /// The contact options of a `[contact]` table (defaults for the fields it omits).
 fn read_contact_table(c: &Table<'_>) -> ContactSpec {
-    let model_kind = match c.opt_choice("model", &["analytic", "physics"]) {
+    let model_kind = match c.opt_choice("model", &["analytic", "physics", "dynamic"]) {
         Some("physics") => ModelKind::Physics,
+        Some("dynamic") => ModelKind::Dynamic,
         _ => ModelKind::Analytic,
     };
     let bodies = match c.opt_choice("bodies", &["tip", "whole"]) {
@@ -65,6 +67,7 @@ fn read_contact_table(c: &Table<'_>) -> ContactSpec {
             ),
         );
     }
+    let dynamic = read_dynamic(c);
     c.finish();
     ContactSpec {
         model: model_kind,
@@ -77,6 +80,51 @@ fn read_contact_table(c: &Table<'_>) -> ContactSpec {
         facets,
         axial_step,
         prediction_distance,
+        dynamic,
+    }
+}
+
+/// An optional float with a default, `> 0` (`strict`) or `≥ 0`.
+fn or_default(c: &Table<'_>, key: &'static str, default: f64, strict: bool) -> f64 {
+    if c.has(key) {
+        c.opt_f64_min(key, strict).unwrap_or(default)
+    } else {
+        default
+    }
+}
+
+/// The dynamic model's fields of `[contact]` (defaults: [`DynamicSpec::default`]).
+fn read_dynamic(c: &Table<'_>) -> DynamicSpec {
+    let d = DynamicSpec::default();
+    let friction = or_default(c, "friction", d.friction, false);
+    if friction > 10.0 {
+        c.problem("friction", friction.to_string(), "must be at most 10");
+    }
+    let dt = or_default(c, "dt", d.dt, true);
+    let anchor_force = or_default(c, "anchor_force", d.anchor_force, true);
+    let release_force = if c.has("release_force") {
+        or_default(c, "release_force", d.release_force, false)
+    } else {
+        anchor_force / 5.0
+    };
+    if release_force >= anchor_force {
+        c.problem(
+            "release_force",
+            release_force.to_string(),
+            format!("must be below anchor_force ({anchor_force} N)"),
+        );
+    }
+    let release_samples = c.opt_usize("release_samples").unwrap_or(d.release_samples);
+    let fall_distance = or_default(c, "fall_distance", d.fall_distance, true);
+    let settle = or_default(c, "settle", d.settle, false);
+    DynamicSpec {
+        friction,
+        dt,
+        anchor_force,
+        release_force,
+        release_samples,
+        fall_distance,
+        settle,
     }
 }
 

@@ -61,6 +61,18 @@
 //! facets = 64             # physics: facets around the wall mesh
 //! axial_step = 0.005      # physics: mesh ring spacing in bends (m; straight runs are one span)
 //! prediction_distance = 1e-4    # physics: contact detection range (m)
+//! # dynamic only (model = "dynamic"):
+//! friction = 0.5          # Coulomb μ of the wall contact
+//! dt = 0.005              # rapier step (s), ≤ the sample period
+//! anchor_force = 0.5      # N: the free end anchors at this wall normal force
+//! release_force = 0.1     # N: a released end counts as lifted below this
+//! release_samples = 20    # most samples a release may take
+//! fall_distance = 0.02    # m: a drop without an anchor that is a fall
+//! settle = 0.5            # s: placement and gravity ramp before sample 0
+//!
+//! [world]                 # optional (dynamic model)
+//! gravity = [0.0, 0.0, -9.80665]   # m/s²
+//! payload = 0.0           # kg on the top disk
 //!
 //! [render]                # optional: see crate::config::render
 //! azimuth = -1.2          # viewpoint (rad)
@@ -94,6 +106,7 @@ mod gait;
 mod pipe;
 mod read;
 mod truth;
+mod world;
 
 /// The pipe of a scene.
 #[derive(Debug, Clone)]
@@ -125,6 +138,59 @@ pub struct ContactSpec {
     pub axial_step: f64,
     /// rapier prediction distance (m).
     pub prediction_distance: f64,
+    /// The dynamic model's options (used when `model` is dynamic).
+    pub dynamic: DynamicSpec,
+}
+
+/// The dynamic contact model's options (`[contact]`, model `dynamic`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicSpec {
+    /// Coulomb friction coefficient of the wall contact, μ.
+    pub friction: f64,
+    /// Rapier step (s).
+    pub dt: f64,
+    /// Normal force at which the free end anchors (N).
+    pub anchor_force: f64,
+    /// Normal force below which a released end counts as lifted (N).
+    pub release_force: f64,
+    /// Largest number of release samples after a switch.
+    pub release_samples: usize,
+    /// Drop of the centre of mass without an anchor that counts as a fall (m).
+    pub fall_distance: f64,
+    /// Placement and gravity ramp before the first sample (s).
+    pub settle: f64,
+}
+
+impl Default for DynamicSpec {
+    fn default() -> Self {
+        Self {
+            friction: 0.5,
+            dt: 0.005,
+            anchor_force: 0.5,
+            release_force: 0.1,
+            release_samples: 20,
+            fall_distance: 0.02,
+            settle: 0.5,
+        }
+    }
+}
+
+/// The `[world]` section: gravity and the payload.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldSpec {
+    /// Gravity (m/s², world frame).
+    pub gravity: Vector3<f64>,
+    /// Payload on the top disk (kg).
+    pub payload: f64,
+}
+
+impl Default for WorldSpec {
+    fn default() -> Self {
+        Self {
+            gravity: Vector3::new(0.0, 0.0, -9.80665),
+            payload: 0.0,
+        }
+    }
 }
 
 /// The truth robot of a scene (`[truth]`): how the real robot differs
@@ -165,6 +231,8 @@ pub struct Scene {
     pub gait: Gait,
     /// Contact options.
     pub contact: ContactSpec,
+    /// Gravity and payload (`[world]`; the dynamic model uses them).
+    pub world: WorldSpec,
     /// Seed of every random draw.
     pub seed: u64,
     /// Render options (`[render]`; defaults when absent).

@@ -16,11 +16,14 @@ use crate::locomotion::body;
 use crate::locomotion::gait::{self, End, Gait, Profile};
 use crate::sensors::imu;
 
+use super::ContactSpec;
 use super::contact::{check_mesh_needs_physics, read_contact};
 use super::gait::{read_gait, read_tendon_list};
 use super::pipe::read_pipe;
 use super::truth::read_truth;
+use super::world::read_world;
 use super::{Scene, ScenePipe};
+use crate::contact::ModelKind;
 
 /// The scene of a root table, `None` when a problem leaves a required part missing.
 pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
@@ -42,14 +45,22 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     let (initial, initial_tendons) = read_initial(t, model.as_ref());
     let gait = read_gait(t, model.as_ref());
     let contact = read_contact(t);
+    let world = read_world(t);
     check_mesh_needs_physics(t, &contact, pipe.as_ref());
+    // The dynamic model places a pressing shape with its bends relaxed until
+    // it fits (`locomotion::dynamic`): the straight body must fit.
+    let fit_tendons = match (contact.model, initial_tendons.as_deref()) {
+        (ModelKind::Dynamic, Some(u)) => Some(straightened(u)),
+        (_, u) => u.map(<[Tendons]>::to_vec),
+    };
     check_fit(
         t,
         model.as_ref(),
         pipe.as_ref(),
         &initial,
-        initial_tendons.as_deref(),
+        fit_tendons.as_deref(),
     );
+    check_dynamic(t, &contact, gait.as_ref());
 
     let truth = t.opt_table("truth").and_then(|tt| {
         let r = read_truth(&tt, model.as_ref());
@@ -90,6 +101,7 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
         initial_tendons: initial_tendons?,
         gait: gait?,
         contact,
+        world,
         seed,
         render,
     })
@@ -216,6 +228,41 @@ fn check_fit(
 }
 
 /// Estimation (`[imu]`, `[estimators]`) needs the exact gait profile.
+/// Every section straight at its mean tendon length.
+fn straightened(u: &[Tendons]) -> Vec<Tendons> {
+    u.iter()
+        .map(|l| {
+            let m = (l[0] + l[1] + l[2]) / 3.0;
+            [m, m, m]
+        })
+        .collect()
+}
+
+/// The dynamic model needs the exact gait profile and a rapier step no
+/// longer than a sample.
+fn check_dynamic(t: &Table<'_>, contact: &ContactSpec, gait: Option<&Gait>) {
+    if contact.model != ModelKind::Dynamic {
+        return;
+    }
+    let Some(g) = gait else {
+        return;
+    };
+    if g.profile == Profile::Paper {
+        t.problem(
+            "gait.profile",
+            "\"paper\"",
+            "the dynamic contact model needs the exact profile (the paper's is kinematic by construction)",
+        );
+    }
+    if contact.dynamic.dt > g.sample_period {
+        t.problem(
+            "contact.dt",
+            contact.dynamic.dt.to_string(),
+            format!("must not exceed gait.sample_period ({} s)", g.sample_period),
+        );
+    }
+}
+
 fn check_estimation_profile(t: &Table<'_>, gait: Option<&Gait>) {
     if (t.has("imu") || t.has("estimators")) && gait.is_some_and(|g| g.profile == Profile::Paper) {
         t.problem(

@@ -191,6 +191,9 @@ pub struct Run {
     pub cycles: Vec<CycleOutcome>,
     /// Contact evaluations performed (samples + bisection steps).
     pub evaluations: usize,
+    /// Forces, slips and the outcome of a dynamic-model run
+    /// ([`crate::locomotion::dynamic`]); `None` for the kinematic models.
+    pub dynamics: Option<crate::locomotion::dynamic::DynamicRecord>,
 }
 
 impl Run {
@@ -226,5 +229,6 @@ pub fn simulate(
         events: run.events,
         cycles: run.cycles,
         evaluations: ev.evaluations,
+        dynamics: None,
     })
 }
