@@ -1,5 +1,8 @@
-//! `kresling compare SCENE`: the scene with both contact models, their
-//! differences in `comparison.json`, and a table on stdout.
+//! `kresling compare SCENE`: the scene with all three contact models
+//! (analytic, physics, dynamic), their differences in `comparison.json`, and
+//! a table on stdout. The switch-by-switch comparison is between the two
+//! kinematic models; the dynamic run is compared with the physics run by
+//! its disk trajectories and reported with its forces and outcome.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -43,13 +46,21 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-compare", scene.name)));
-    let results = run_both(&scene, &dir, a.quiet)?;
+    let results = run_all(&scene, &dir, a.quiet)?;
     let c = Comparison::of(&scene, &results[0], &results[1]);
+    let (rd, sd) = &results[2];
+    let n_d = rd.samples.len().min(results[1].0.samples.len());
+    let d_diff = max_position_difference(&results[1].0, rd, n_d);
+    let mut json = c.json();
+    json["dynamic"] = serde_json::to_value(sd)?;
+    json["dynamic_vs_physics"] =
+        json!({"compared_samples": n_d, "max_position_difference": d_diff});
     run::write(
         &dir.join("comparison.json"),
-        format!("{}\n", serde_json::to_string_pretty(&c.json())?).as_bytes(),
+        format!("{}\n", serde_json::to_string_pretty(&json)?).as_bytes(),
     )?;
     c.print(&dir);
+    print_dynamic(sd, n_d, d_diff);
     if !a.no_render {
         let files = kresling::render::render_compare(&dir).map_err(super::render::err)?;
         println!("{} render(s) and reports in {}", files.len(), dir.display());
@@ -64,11 +75,27 @@ fn simulate(scene: &Scene, kind: ModelKind, quiet: bool) -> anyhow::Result<(Run,
     Ok(r)
 }
 
-/// The scene with the analytic, then the physics contact model, each run's
-/// files (and a copy of its inputs) in `dir/<model>/`.
-fn run_both(scene: &Scene, dir: &Path, quiet: bool) -> anyhow::Result<Vec<(Run, Summary)>> {
+/// The dynamic run's line of the table.
+fn print_dynamic(sd: &Summary, n: usize, diff: f64) {
+    let Some(d) = &sd.dynamics else {
+        return;
+    };
+    println!(
+        "dynamic: {} after {} samples, progress {:.4} m (efficiency {}), max normal force {:.3} N, slip {:.4} m; max position difference from physics {diff:.6} m over {n} samples",
+        if d.fell { "fell" } else { "held" },
+        sd.samples,
+        d.progress,
+        d.efficiency.map_or("-".to_string(), |e| format!("{e:.3}")),
+        d.max_normal_force,
+        d.total_slip
+    );
+}
+
+/// The scene with the analytic, the physics and the dynamic contact model,
+/// each run's files (and a copy of its inputs) in `dir/<model>/`.
+fn run_all(scene: &Scene, dir: &Path, quiet: bool) -> anyhow::Result<Vec<(Run, Summary)>> {
     let mut results = Vec::new();
-    for kind in [ModelKind::Analytic, ModelKind::Physics] {
+    for kind in [ModelKind::Analytic, ModelKind::Physics, ModelKind::Dynamic] {
         let mut sc = scene.clone();
         sc.contact.model = kind;
         let (r, s) = simulate(&sc, kind, quiet)?;

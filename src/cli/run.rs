@@ -14,6 +14,7 @@ use kresling::run;
 pub enum ContactArg {
     Analytic,
     Physics,
+    Dynamic,
 }
 
 impl From<ContactArg> for ModelKind {
@@ -21,6 +22,7 @@ impl From<ContactArg> for ModelKind {
         match c {
             ContactArg::Analytic => ModelKind::Analytic,
             ContactArg::Physics => ModelKind::Physics,
+            ContactArg::Dynamic => ModelKind::Dynamic,
         }
     }
 }
@@ -94,6 +96,20 @@ fn print_summary(s: &Summary, dir: &Path) {
         s.max_penetration,
         s.wall_time_s
     );
+    if let Some(d) = &s.dynamics {
+        println!(
+            "  dynamic: {}; progress {:.4} m (kinematic {:.4} m, efficiency {}); max normal force {:.3} N; slip {:.4} m",
+            match d.fall_sample {
+                Some(i) if d.fell => format!("fell at sample {i}"),
+                _ => "held".to_string(),
+            },
+            d.progress,
+            d.kinematic_progress,
+            d.efficiency.map_or("-".to_string(), |e| format!("{e:.3}")),
+            d.max_normal_force,
+            d.total_slip
+        );
+    }
     println!("  outputs in {}", dir.display());
 }
 
