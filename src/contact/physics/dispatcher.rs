@@ -1,0 +1,226 @@
+//! The narrow phase's query dispatcher: parry's default one, except for the pairs that involve
+//! the wall's triangle mesh (fresh, culled manifolds: see [`super::manifolds`]).
+
+use std::sync::Arc;
+
+use rapier3d_f64::geometry::{ContactData, ContactManifoldData};
+use rapier3d_f64::math::{Pose, Real, Vector};
+use rapier3d_f64::parry;
+use rapier3d_f64::parry::query::details::NormalConstraints;
+use rapier3d_f64::parry::query::details::contact_manifolds_trimesh_shape_shapes;
+use rapier3d_f64::parry::query::{
+    ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher,
+    NonlinearRigidMotion, PersistentQueryDispatcher, QueryDispatcher, ShapeCastHit,
+    ShapeCastOptions, ShapeDistance, ShapeIntersection, Unsupported,
+};
+use rapier3d_f64::parry::shape::{Capsule as ParryCapsule, Shape, Triangle};
+
+use super::ManifoldKernel;
+use super::facets::{
+    NO_PARTNER, PLANE_SCAN_MAX_FACES, PlaneScan, WallFace, plane_culls, wall_faces,
+};
+use super::manifolds::wall_capsule_manifolds;
+
+/// Parry's `DefaultQueryDispatcher`, except for pairs involving a triangle mesh:
+/// * trimesh–capsule (the wall and a link): [`wall_capsule_manifolds`] — fresh manifolds every
+///   call, plane-culled triangles skipped, only non-empty manifolds kept;
+/// * trimesh–other shape: parry's `contact_manifolds_trimesh_shape_shapes` with `self` as the
+///   dispatcher (the default dispatcher would pass itself down), so that triangle–capsule calls
+///   still get the plane culling and `ContactManifold::mark_shapes_deformed` (no reuse of old
+///   contact points) of [`PersistentQueryDispatcher::contact_manifold_convex_convex`] below.
+///
+/// It holds the wall's precomputed faces (used when their count matches the mesh) and the
+/// manifold kernel.
+#[derive(Clone, Debug, Default)]
+pub(super) struct WallDispatcher {
+    pub(super) faces: Arc<[WallFace]>,
+    /// For walls of at most [`PLANE_SCAN_MAX_FACES`] faces (facets and lone triangles): their
+    /// planes `(n, n·v0)` and representative triangle ids, scanned instead of querying the BVH.
+    pub(super) scan: Option<Arc<PlaneScan>>,
+    pub(super) kernel: ManifoldKernel,
+}
+
+impl WallDispatcher {
+    pub(super) fn new(mesh: Option<&parry::shape::TriMesh>, kernel: ManifoldKernel) -> Self {
+        let faces = mesh
+            .map(|m| {
+                let merge = matches!(
+                    kernel,
+                    ManifoldKernel::ExactFacets | ManifoldKernel::NearestFacet
+                );
+                wall_faces(m, merge)
+            })
+            .unwrap_or_default();
+        let reps: Vec<u32> = (0..faces.len() as u32)
+            .filter(|&id| {
+                let p = faces[id as usize].partner;
+                p == NO_PARTNER || id < p
+            })
+            .collect();
+        let scan = (reps.len() <= PLANE_SCAN_MAX_FACES).then(|| {
+            let normals: Vec<Vector> = reps.iter().map(|&id| faces[id as usize].normal).collect();
+            let offsets: Vec<Real> = reps.iter().map(|&id| faces[id as usize].offset).collect();
+            let facets = reps
+                .iter()
+                .all(|&id| faces[id as usize].partner != NO_PARTNER);
+            Arc::new(PlaneScan::new(reps, &normals, &offsets, facets))
+        });
+        WallDispatcher {
+            faces: faces.into(),
+            scan,
+            kernel,
+        }
+    }
+}
+
+impl QueryDispatcher for WallDispatcher {
+    fn intersection_test(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+    ) -> Result<ShapeIntersection, Unsupported> {
+        DefaultQueryDispatcher.intersection_test(pos12, g1, g2)
+    }
+
+    fn distance(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+    ) -> Result<ShapeDistance, Unsupported> {
+        DefaultQueryDispatcher.distance(pos12, g1, g2)
+    }
+
+    fn contact(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        prediction: Real,
+    ) -> Result<Option<Contact>, Unsupported> {
+        DefaultQueryDispatcher.contact(pos12, g1, g2, prediction)
+    }
+
+    fn closest_points(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        max_dist: Real,
+    ) -> Result<ClosestPoints, Unsupported> {
+        DefaultQueryDispatcher.closest_points(pos12, g1, g2, max_dist)
+    }
+
+    fn cast_shapes(
+        &self,
+        pos12: &Pose,
+        local_vel12: Vector,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        options: ShapeCastOptions,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        DefaultQueryDispatcher.cast_shapes(pos12, local_vel12, g1, g2, options)
+    }
+
+    fn cast_shapes_nonlinear(
+        &self,
+        motion1: &NonlinearRigidMotion,
+        g1: &dyn Shape,
+        motion2: &NonlinearRigidMotion,
+        g2: &dyn Shape,
+        start_time: Real,
+        end_time: Real,
+        stop_at_penetration: bool,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        DefaultQueryDispatcher.cast_shapes_nonlinear(
+            motion1,
+            g1,
+            motion2,
+            g2,
+            start_time,
+            end_time,
+            stop_at_penetration,
+        )
+    }
+}
+
+impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for WallDispatcher {
+    fn contact_manifolds(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        prediction: Real,
+        manifolds: &mut Vec<ContactManifold<ContactManifoldData, ContactData>>,
+        workspace: &mut Option<ContactManifoldsWorkspace>,
+    ) -> Result<(), Unsupported> {
+        if let (Some(mesh), Some(cap)) = (g1.as_trimesh(), g2.as_capsule()) {
+            wall_capsule_manifolds(self, pos12, mesh, g2, cap, prediction, manifolds, false);
+            Ok(())
+        } else if let (Some(cap), Some(mesh)) = (g1.as_capsule(), g2.as_trimesh()) {
+            wall_capsule_manifolds(
+                self,
+                &pos12.inverse(),
+                mesh,
+                g1,
+                cap,
+                prediction,
+                manifolds,
+                true,
+            );
+            Ok(())
+        } else if g1.as_trimesh().is_some() || g2.as_trimesh().is_some() {
+            contact_manifolds_trimesh_shape_shapes(
+                self, pos12, g1, g2, prediction, manifolds, workspace,
+            );
+            Ok(())
+        } else {
+            DefaultQueryDispatcher
+                .contact_manifolds(pos12, g1, g2, prediction, manifolds, workspace)
+        }
+    }
+
+    fn contact_manifold_convex_convex(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        normal_constraints1: Option<&dyn NormalConstraints>,
+        normal_constraints2: Option<&dyn NormalConstraints>,
+        prediction: Real,
+        manifold: &mut ContactManifold<ContactManifoldData, ContactData>,
+    ) -> Result<(), Unsupported> {
+        let culls = |tri: &Triangle, cap: &ParryCapsule, pos_tc: &Pose| {
+            let face = WallFace::of(tri);
+            face.normal != Vector::ZERO
+                && plane_culls(
+                    &face,
+                    pos_tc.transform_point(cap.segment.a),
+                    pos_tc.transform_point(cap.segment.b),
+                    cap.radius + prediction,
+                )
+        };
+        let culled = match (g1.as_triangle(), g2.as_capsule()) {
+            (Some(tri), Some(cap)) => culls(tri, cap, pos12),
+            _ => match (g1.as_capsule(), g2.as_triangle()) {
+                (Some(cap), Some(tri)) => culls(tri, cap, &pos12.inverse()),
+                _ => false,
+            },
+        };
+        if culled {
+            manifold.points.clear();
+            return Ok(());
+        }
+        manifold.mark_shapes_deformed();
+        DefaultQueryDispatcher.contact_manifold_convex_convex(
+            pos12,
+            g1,
+            g2,
+            normal_constraints1,
+            normal_constraints2,
+            prediction,
+            manifold,
+        )
+    }
+}
