@@ -40,6 +40,7 @@ impl CentrelineBound {
     }
 
     /// Lower bound of the capsule's clearance to the wall mesh (m).
+    #[inline]
     pub fn clearance_lower_bound(&self, c: &Capsule) -> f64 {
         self.pipe.radius - self.inset - self.pipe.max_distance_on_segment(&c.a, &c.b) - c.radius
     }

@@ -208,6 +208,7 @@ pub(super) struct FacetHit {
 /// plane distance `< min(d₀, margin)` at an end can do better — the prism arcs for that margin
 /// (a few faces rather than all within `margin`: at 256 facets ~3 instead of ~19), each visited
 /// only if its plane bound is below the best distance found.
+#[inline]
 pub(super) fn prism_nearest(
     prism: &Prism,
     scan: &PlaneScan,

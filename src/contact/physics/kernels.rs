@@ -132,6 +132,7 @@ pub(super) fn segment_triangle_closest(a: Vector, b: Vector, tri: &Triangle) -> 
 /// if both project inside, else the minimum over the inside endpoints and the segment–edge
 /// pairs. `None` when the segment touches or crosses the plane, or the distance is ≤
 /// [`KERNEL_MIN_DISTANCE`].
+#[inline]
 pub(super) fn segment_polygon_closest(
     a: Vector,
     b: Vector,

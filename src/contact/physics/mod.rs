@@ -122,12 +122,25 @@
 //!    capsule shapes updated in place (no `SharedShape` allocation); parry's feature ids built
 //!    once; a fast path for the link validation.
 //!
-//! Measured (callgrind instructions per run, deterministic; analytic 23.9 M): before this
-//! kernel 64 facets ≈ 131 M, 256 facets ≈ 176 M; now 90.6 M (3.8×) and 88.8 M (3.7×). Criterion
-//! (`cargo bench --bench climb`, best wall time of whole runs on the 2-core machine): analytic
-//! ≈ 2.4–2.5 µs per sample (≈ 400,000 samples/s); physics 64 facets ≈ 91,800 samples/s (4.4–4.5×),
-//! 256 facets ≈ 91,000–94,600 samples/s (4.3–4.5×). What remains is mostly rapier's own step
-//! (mass properties of moved bodies, broad-phase refit, pair bookkeeping, two joint sets
+//! 8. **Inlining across the files**: the kernels and prism helpers called from another file of
+//!    this module (`segment_polygon_closest`, `Prism::polar`/`arc`/`nearest`, `prism_nearest`,
+//!    `CentrelineBound::clearance_lower_bound`) are `#[inline]`: a function of another file lands
+//!    in another codegen unit and is not inlined otherwise (the split into files cost 2 % of the
+//!    instructions without it).
+//!
+//! The clipping of a face against the core segment is parry's `PolygonalFeature::contacts`
+//! (issue 14; it was a port of it before, bitwise the same points). It is off the default
+//! path of a straight run, where `NearestFacet` keeps the closest-point contact only, so it
+//! does not show in the figures.
+//!
+//! Measured (callgrind instructions per `run::simulate` of `examples/climb_probe`,
+//! deterministic): before the exact kernel 64 facets ≈ 131 M, 256 facets ≈ 176 M; now (issue 14)
+//! analytic 23.5 M, physics 64 facets 90.4 M (3.9×), 256 facets 88.7 M (3.8×) (the port and
+//! one file: analytic 24.0 M, 90.6 M and 89.0 M). Criterion (`cargo bench --bench climb`, best
+//! wall time of whole runs on the 2-core machine, load average ≈ 4.3): analytic ≈ 2.6 µs per
+//! sample (≈ 375,000–385,000 samples/s); physics 64 facets ≈ 89,000–89,600 samples/s
+//! (4.2–4.3×), 256 facets ≈ 88,600–91,700 samples/s (4.2×). What remains is mostly rapier's own
+//! step (mass properties of moved bodies, broad-phase refit, pair bookkeeping, two joint sets
 //! allocated per `CollisionPipeline::step`) and the shape computation shared with the analytic
 //! model. Not kept: colliders without rigid bodies (`Collider::set_position`, collision groups
 //! against link–link pairs) save 3.8 % of the instructions, so the kinematic link bodies stay;

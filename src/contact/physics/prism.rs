@@ -86,6 +86,7 @@ impl Prism {
     }
 
     /// Polar coordinates `(ρ, ψ − α_0)` of `p − c` in `(e1, e2)`.
+    #[inline]
     pub(super) fn polar(&self, p: Vector) -> (Real, Real) {
         let q = p - self.centre;
         let (x, y) = (q.dot(self.e1), q.dot(self.e2));
@@ -95,6 +96,7 @@ impl Prism {
     /// The slot range `[lo, hi]` (unwrapped: taken mod `N`) of the faces whose plane distance
     /// at the point of polar coordinates `(ρ, ψ)` ([`Self::polar`]) can be ≤ `margin` (widened
     /// by [`PRISM_ANGLE_SLACK`]): `None` for none, `Some(None)` for all of them.
+    #[inline]
     fn arc(&self, (rho, psi): (Real, Real), margin: Real) -> Option<Option<(i64, i64)>> {
         let n = self.slots.len() as i64;
         let c = (self.apothem - margin) / rho;
@@ -123,6 +125,7 @@ impl Prism {
 
     /// The scan index of the face whose slot is nearest the angle `ψ` ([`Self::polar`]): the
     /// least plane distance at the point, up to the rounding of `atan2`.
+    #[inline]
     pub(super) fn nearest(&self, psi: Real) -> usize {
         let n = self.slots.len() as i64;
         let k = (psi / (std::f64::consts::TAU / n as Real)).round() as i64;
