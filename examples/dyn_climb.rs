@@ -58,6 +58,14 @@ fn main() {
             dt: env("DT", 0.005),
             friction: env("MU", 0.5),
             gravity: Vector3::new(0.0, ga.sin(), -ga.cos()) * 9.80665 * env("GS", 1.0),
+            sweeps: env("SW", 1),
+            substeps: env("SUB", 2),
+            kernel: match std::env::var("KERNEL").as_deref() {
+                Ok("facets") => kresling::contact::physics::ManifoldKernel::ExactFacets,
+                Ok("triangles") => kresling::contact::physics::ManifoldKernel::ExactTriangles,
+                Ok("gjk") => kresling::contact::physics::ManifoldKernel::Gjk,
+                _ => kresling::contact::physics::ManifoldKernel::NearestFacet,
+            },
             ..Default::default()
         },
         payload: env("PAY", 0.0),

@@ -6,13 +6,15 @@
 //! * [`physics::PhysicsContact`]: rapier3d link bodies against a static
 //!   triangle-mesh wall.
 //!
-//! The third model, [`dynamic`], is not a [`ContactModel`]: rapier moves the
+//! The third model, [`dynamic`] (in `physics/`, the module that talks to
+//! rapier), is not a [`ContactModel`]: rapier moves the
 //! body itself (mass, compliance, gravity, friction), so it keeps state and
 //! runs its own loop (`locomotion::dynamic`).
 
 pub mod analytic;
-pub mod dynamic;
 pub mod physics;
+
+pub use physics::dynamic;
 
 pub use physics::{Capsule, LinkContact};
 

@@ -38,6 +38,7 @@ pub fn simulate(scene: &Scene, progress: impl FnMut(usize, usize)) -> Result<Run
         pipe: scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
         opts: DynamicOptions {
             dt: d.dt,
+            substeps: d.substeps,
             friction: d.friction,
             gravity: scene.world.gravity,
             ..DynamicOptions::default()

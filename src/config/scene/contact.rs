@@ -101,6 +101,14 @@ fn read_dynamic(c: &Table<'_>) -> DynamicSpec {
         c.problem("friction", friction.to_string(), "must be at most 10");
     }
     let dt = or_default(c, "dt", d.dt, true);
+    let substeps = match c.opt_usize("substeps") {
+        Some(n) if (1..=64).contains(&n) => n,
+        Some(n) => {
+            c.problem("substeps", n.to_string(), "must be 1 to 64");
+            d.substeps
+        }
+        None => d.substeps,
+    };
     let anchor_force = or_default(c, "anchor_force", d.anchor_force, true);
     let release_force = if c.has("release_force") {
         or_default(c, "release_force", d.release_force, false)
@@ -120,6 +128,7 @@ fn read_dynamic(c: &Table<'_>) -> DynamicSpec {
     DynamicSpec {
         friction,
         dt,
+        substeps,
         anchor_force,
         release_force,
         release_samples,

@@ -11,7 +11,7 @@ use rapier3d_f64::parry::query::details::contact_manifolds_trimesh_shape_shapes;
 use rapier3d_f64::parry::query::{
     ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher,
     NonlinearRigidMotion, PersistentQueryDispatcher, QueryDispatcher, ShapeCastHit,
-    ShapeCastOptions, ShapeDistance, ShapeIntersection, Unsupported,
+    ShapeCastOptions, ShapeDistance, ShapeIntersection, TrackedContact, Unsupported,
 };
 use rapier3d_f64::parry::shape::{Capsule as ParryCapsule, Shape, Triangle};
 
@@ -20,6 +20,16 @@ use super::facets::{
     NO_PARTNER, PLANE_SCAN_MAX_FACES, PlaneScan, WallFace, plane_culls, wall_faces,
 };
 use super::manifolds::wall_capsule_manifolds;
+
+/// Largest motion of a contact point between two steps for its solver data
+/// (warm-start impulses) to carry over (m).
+const CARRY_DISTANCE: Real = 1e-3;
+
+/// The same with the nearest-facet kernel (m): a link resting where two
+/// facets meet switches between them from step to step, which moves its
+/// contact points by a facet's width (1.7 mm for a 17.5 mm pipe of 64
+/// facets); its old impulses still hold for the new points.
+const NEAREST_CARRY_DISTANCE: Real = 5e-3;
 
 /// Parry's `DefaultQueryDispatcher`, except for pairs involving a triangle mesh:
 /// * trimesh–capsule (the wall and a link): [`wall_capsule_manifolds`] — fresh manifolds every
@@ -38,6 +48,19 @@ pub(super) struct WallDispatcher {
     /// planes `(n, n·v0)` and representative triangle ids, scanned instead of querying the BVH.
     pub(super) scan: Option<Arc<PlaneScan>>,
     pub(super) kernel: ManifoldKernel,
+    /// Never let a wall–capsule pair's manifold list shrink (empty manifolds
+    /// fill it up to its earlier length, and to one). The
+    /// dynamic model needs this: rapier's solver keeps references to a pair's
+    /// manifolds by ordinal between steps and panics ("stale ContactRef
+    /// manifold ordinal") when the list shrinks. With the nearest-facet kernel
+    /// a pair then always has exactly one manifold. The kinematic model does
+    /// not pad (no solver; its manifolds are only read).
+    pub(super) pad: bool,
+    /// With the nearest-facet kernel, give the nearest facet its clipped
+    /// manifold (two points for a link lying on it) instead of its
+    /// closest-point contact alone: a single point per link lets a link
+    /// pivot about it, and the dynamic model's friction needs the support.
+    pub(super) clip_nearest: bool,
 }
 
 impl WallDispatcher {
@@ -69,6 +92,78 @@ impl WallDispatcher {
             faces: faces.into(),
             scan,
             kernel,
+            pad: false,
+            clip_nearest: false,
+        }
+    }
+
+    /// The dispatcher for the dynamic model: manifold padding (see
+    /// [`Self::pad`]) and clipped nearest-facet manifolds.
+    pub(super) fn for_dynamics(mut self) -> Self {
+        self.pad = true;
+        self.clip_nearest = true;
+        self
+    }
+
+    /// With [`Self::pad`] (the dynamic model): the old contact points, by
+    /// subshape, to carry their solver data over to the fresh ones.
+    fn snapshot(
+        &self,
+        manifolds: &[ContactManifold<ContactManifoldData, ContactData>],
+    ) -> Vec<(u32, u32, Vec<TrackedContact<ContactData>>)> {
+        if !self.pad {
+            return Vec::new();
+        }
+        manifolds
+            .iter()
+            .filter(|m| !m.points.is_empty())
+            .map(|m| (m.subshape1, m.subshape2, m.points.clone()))
+            .collect()
+    }
+
+    /// Warm start for the dynamic model: the fresh manifolds are rebuilt from
+    /// scratch every step, which would restart every contact impulse from
+    /// zero (the solver warm-starts from the impulses stored in the points).
+    /// Each new point takes the solver data of an old point of the same
+    /// subshape (any, with the nearest-facet kernel) within [`CARRY_DISTANCE`] (parry's
+    /// `ContactManifold::match_contacts_using_positions`).
+    fn carry_over(
+        &self,
+        manifolds: &mut [ContactManifold<ContactManifoldData, ContactData>],
+        old: &[(u32, u32, Vec<TrackedContact<ContactData>>)],
+    ) {
+        // The nearest facet may change from step to step (a link resting
+        // where two facets meet): then every old point of the pair counts.
+        let any_subshape = self.kernel == ManifoldKernel::NearestFacet;
+        let reach = if any_subshape {
+            NEAREST_CARRY_DISTANCE
+        } else {
+            CARRY_DISTANCE
+        };
+        for m in manifolds.iter_mut() {
+            for (s1, s2, pts) in old {
+                if any_subshape || (*s1 == m.subshape1 && *s2 == m.subshape2) {
+                    m.match_contacts_using_positions(pts, reach);
+                }
+            }
+        }
+    }
+
+    /// With [`Self::pad`], empty manifolds up to the list's length before
+    /// the call (and at least one): the list never shrinks.
+    fn pad_manifolds(
+        &self,
+        manifolds: &mut Vec<ContactManifold<ContactManifoldData, ContactData>>,
+        before: usize,
+    ) {
+        if self.pad {
+            while manifolds.len() < before.max(1) {
+                manifolds.push(ContactManifold::with_data(
+                    0,
+                    0,
+                    ContactManifoldData::default(),
+                ));
+            }
         }
     }
 }
@@ -155,8 +250,12 @@ impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for WallDispatc
         manifolds: &mut Vec<ContactManifold<ContactManifoldData, ContactData>>,
         workspace: &mut Option<ContactManifoldsWorkspace>,
     ) -> Result<(), Unsupported> {
+        let before = manifolds.len();
+        let old = self.snapshot(manifolds);
         if let (Some(mesh), Some(cap)) = (g1.as_trimesh(), g2.as_capsule()) {
             wall_capsule_manifolds(self, pos12, mesh, g2, cap, prediction, manifolds, false);
+            self.carry_over(manifolds, &old);
+            self.pad_manifolds(manifolds, before);
             Ok(())
         } else if let (Some(cap), Some(mesh)) = (g1.as_capsule(), g2.as_trimesh()) {
             wall_capsule_manifolds(
@@ -169,6 +268,8 @@ impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for WallDispatc
                 manifolds,
                 true,
             );
+            self.carry_over(manifolds, &old);
+            self.pad_manifolds(manifolds, before);
             Ok(())
         } else if g1.as_trimesh().is_some() || g2.as_trimesh().is_some() {
             contact_manifolds_trimesh_shape_shapes(

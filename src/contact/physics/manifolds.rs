@@ -390,9 +390,22 @@ impl<'a> WallQuery<'a> {
             return false;
         };
         if let Some((id, closest)) = hit {
-            self.push_exact(out, id, None, closest);
+            self.push_nearest(out, id, closest);
         }
         true
+    }
+
+    /// The nearest facet's manifold: its closest-point contact, or with the
+    /// dispatcher's `clip_nearest` its whole clipped manifold (the points of
+    /// the core segment over the facet: two for a link lying on it).
+    fn push_nearest(&self, out: &mut Manifolds, id: u32, closest: Closest) {
+        if self.disp.clip_nearest {
+            let face = self.face_of(id);
+            let feature = quad_feature(self.quad(&face));
+            self.push_exact(out, id, Some(&feature), closest);
+        } else {
+            self.push_exact(out, id, None, closest);
+        }
     }
 
     /// Step 1: the candidate faces into `cand`, each facet by its lower triangle id: the plane
@@ -492,7 +505,7 @@ impl<'a> WallQuery<'a> {
             }
         }
         for (id, closest) in nearest_hits.into_iter().flatten() {
-            self.push_exact(out, id, None, closest);
+            self.push_nearest(out, id, closest);
         }
     }
 }

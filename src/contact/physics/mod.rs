@@ -153,7 +153,9 @@
 //! against single triangles, which are not the geometric penetration.
 
 mod bound;
+mod convert;
 mod dispatcher;
+pub mod dynamic;
 mod facets;
 mod kernels;
 mod manifolds;
@@ -168,13 +170,13 @@ pub use types::{
     Capsule, ClearanceMode, LinkContact, ManifoldKernel, PhysicsError, PhysicsOptions, WallSides,
 };
 
-use nalgebra::{Point3, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{IslandManager, RigidBodyBuilder, RigidBodyHandle, RigidBodySet};
 use rapier3d_f64::geometry::{
     ActiveCollisionTypes, BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, NarrowPhase,
     SharedShape, TriMeshFlags,
 };
-use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::math::{Pose, Vector};
 use rapier3d_f64::parry::query::{DefaultQueryDispatcher, QueryDispatcher};
 use rapier3d_f64::parry::shape::Capsule as ParryCapsule;
 use rapier3d_f64::pipeline::CollisionPipeline;
@@ -183,16 +185,7 @@ use crate::geometry::pipe::TriMesh;
 
 use dispatcher::WallDispatcher;
 
-/// nalgebra → glam point.
-fn to_glam(p: &Point3<f64>) -> Vector {
-    Vector::new(p.x, p.y, p.z)
-}
-
-/// nalgebra `[w, x, y, z]` unit quaternion → glam `DQuat` (stored x, y, z, w).
-fn rot_to_glam(q: &UnitQuaternion<f64>) -> Rotation {
-    let q = q.quaternion();
-    Rotation::from_xyzw(q.i, q.j, q.k, q.w)
-}
+use convert::{rot_to_glam, to_glam};
 
 /// Pose of a capsule whose local core segment is `(0, ±h, 0)`: translation `(a + b)/2`, rotation
 /// taking `+y` onto `(b − a)/|b − a|` (identity for a degenerate segment, π about `x` when

@@ -4,6 +4,8 @@
 
 use super::*;
 use crate::geometry::pipe::Pipe;
+use nalgebra::Point3;
+use rapier3d_f64::math::Rotation;
 use std::f64::consts::PI;
 
 mod kernels;

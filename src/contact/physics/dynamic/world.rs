@@ -25,22 +25,33 @@
 //!   not roll); every step recomputes them here.
 //! * **Forces** come from the solver's contact impulses (`ContactData::
 //!   impulse`, `tangent_impulse`, total over the step) divided by `dt`.
-//! * **Solver**: `num_solver_iterations` substeps (default 1: the multibody
+//! * **Contacts** go through the kinematic physics model's query dispatcher
+//!   (`physics::dispatcher`): fresh manifolds every step from exact
+//!   segment–facet closest points; by default one contact point per link,
+//!   at the nearest facet (`ManifoldKernel::NearestFacet`). parry's trimesh
+//!   path makes a manifold for every facet within the prediction distance:
+//!   a 16 mm link against a 17.5 mm pipe is within 1 mm of about ten facets,
+//!   and each contact row costs the multibody a dense solve.
+//! * **Solver**: `num_solver_iterations` substeps (default 2; the multibody
 //!   mass matrix is rebuilt and factorised at every substep, the dominant
-//!   cost), `num_internal_pgs_iterations` Gauss–Seidel sweeps per substep for
+//!   cost; with 1 substep at 5 ms a snug single-section anchor did not hold), `num_internal_pgs_iterations` Gauss–Seidel sweeps per substep for
 //!   the contacts (default 1: more sweeps made a body at 97 % of the
 //!   friction limit creep down a slope, `tests/dynamic.rs`).
 
-use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::dynamics::{
     FrictionModel, GenericJointBuilder, IntegrationParameters, JointAxesMask, MultibodyJointHandle,
     RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
 };
-use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
-use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::geometry::{
+    ColliderBuilder, ColliderHandle, Group, InteractionGroups, NarrowPhase,
+};
+use rapier3d_f64::math::{Pose, Vector};
 use rapier3d_f64::parry::mass_properties::MassProperties;
 use rapier3d_f64::pipeline::PhysicsWorld;
 
+use super::super::ManifoldKernel;
+use super::super::dispatcher::WallDispatcher;
 use super::chain::{JointTarget, PrbChain};
 use crate::geometry::pipe::TriMesh;
 
@@ -59,6 +70,10 @@ pub struct DynamicOptions {
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep.
     pub sweeps: usize,
+    /// How the wall–link contact manifolds are built (the kinematic physics
+    /// model's kernels; default: the nearest facet's closest point, one
+    /// contact point per link and facet group).
+    pub kernel: ManifoldKernel,
 }
 
 impl Default for DynamicOptions {
@@ -68,8 +83,9 @@ impl Default for DynamicOptions {
             friction: 0.5,
             gravity: Vector3::new(0.0, 0.0, -9.80665),
             prediction_distance: 1e-3,
-            substeps: 1,
+            substeps: 2,
             sweeps: 1,
+            kernel: ManifoldKernel::NearestFacet,
         }
     }
 }
@@ -149,28 +165,8 @@ impl std::fmt::Debug for DynamicWorld {
     }
 }
 
-// nalgebra ↔ glam (rapier 0.36's math types), only here and in
-// `contact::physics`.
-fn v_to(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
-}
-fn v_from(v: Vector) -> Vector3<f64> {
-    Vector3::new(v.x, v.y, v.z)
-}
-fn pose_to(p: &Isometry3<f64>) -> Pose {
-    let q = p.rotation.quaternion();
-    Pose::from_parts(
-        v_to(&p.translation.vector),
-        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
-    )
-}
-fn pose_from(p: &Pose) -> Isometry3<f64> {
-    let r = p.rotation;
-    Isometry3::from_parts(
-        Translation3::new(p.translation.x, p.translation.y, p.translation.z),
-        UnitQuaternion::new_normalize(Quaternion::new(r.w, r.x, r.y, r.z)),
-    )
-}
+use super::super::convert::{pose_from_glam as pose_from, pose_to_glam as pose_to};
+use super::super::convert::{vec_from_glam as v_from, vec_to_glam as v_to};
 
 const LINKS: Group = Group::GROUP_1;
 const WALL: Group = Group::GROUP_2;
@@ -234,6 +230,9 @@ impl DynamicWorld {
                     .friction(opts.friction)
                     .collision_groups(InteractionGroups::new(WALL, LINKS, Default::default()))
                     .build();
+                world.narrow_phase = NarrowPhase::with_query_dispatcher(
+                    WallDispatcher::new(c.shape().as_trimesh(), opts.kernel).for_dynamics(),
+                );
                 world.colliders.insert(c)
             }
             None => ColliderHandle::invalid(),
@@ -249,19 +248,16 @@ impl DynamicWorld {
                 .build();
             let handle = world.bodies.insert(rb);
             let groups = InteractionGroups::new(LINKS, WALL, Default::default());
-            let mut shapes = vec![if l.length > 0.0 {
-                ColliderBuilder::capsule_from_endpoints(
-                    Vector::ZERO,
-                    Vector::new(0.0, 0.0, l.length),
-                    l.radius,
-                )
-            } else {
-                ColliderBuilder::ball(l.radius)
-            }];
+            // Spheres are capsules of zero length: the wall dispatcher's
+            // exact kernels handle capsules.
+            let end = Vector::new(0.0, 0.0, l.length);
+            let mut shapes = vec![ColliderBuilder::capsule_from_endpoints(
+                Vector::ZERO,
+                end,
+                l.radius,
+            )];
             if l.top_sphere && l.length > 0.0 {
-                shapes.push(
-                    ColliderBuilder::ball(l.radius).translation(Vector::new(0.0, 0.0, l.length)),
-                );
+                shapes.push(ColliderBuilder::capsule_from_endpoints(end, end, l.radius));
             }
             let colliders = shapes
                 .into_iter()
@@ -542,6 +538,11 @@ fn integration(opts: &DynamicOptions) -> IntegrationParameters {
         // Recycling keeps a pair's old contact points while it moved less
         // than 5 cm: a rolling or sliding link would keep stale anchors.
         contact_recycling: false,
+        // Clustering merges a pair's manifolds into solver clusters; with the
+        // wall dispatcher's fresh manifolds every step the solver then hit a
+        // stale manifold reference (a rapier panic), and one manifold per
+        // link needs no clustering.
+        contact_clustering: false,
         ..IntegrationParameters::default()
     }
 }
