@@ -101,7 +101,7 @@ struct Scratch {
     dx: Vec<f64>,
     /// The rows of `Φ` for `δX` (6 × n).
     phi: DMatrix<f64>,
-    /// The columns of `Φ_o P` in [`predict::transform_rows`].
+    /// The columns of `Φ_o P` in [`Eskf::transform_rows`].
     rt: Vec<SVector<f64, 6>>,
     /// The runs of rows where `W` is nonzero, and whether they are
     /// consider rows.

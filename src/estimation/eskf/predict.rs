@@ -11,7 +11,7 @@
 //!
 //! `Φ` is the identity but for `δX`'s rows, so the prediction transforms
 //! only those rows (and, by symmetry, columns) and `P` stays exactly
-//! symmetric ([`transform_rows`], which the rebase uses too). It runs
+//! symmetric ([`Eskf::transform_rows`], which the rebase uses too). It runs
 //! over `Φ`'s nonzero columns only (none without a gyro, walk or
 //! calibration states: `X`'s rows are then reset to `Q`), allocating
 //! nothing (the buffers of [`Scratch`]).
@@ -119,7 +119,7 @@ impl Eskf<'_> {
         let used_gyro = self.last_gyro;
         // P ← Φ P Φᵀ, Φ = I but for the rows of X
         let Scratch { phi, rt, jq, .. } = &mut self.scratch;
-        transform_rows(&mut self.p, 6, phi, rt);
+        Self::transform_rows(&mut self.p, 6, phi, rt);
         let q = if self.layout.walk.is_some() {
             self.asm.noise.powi(2)
         } else {
@@ -169,62 +169,72 @@ impl Eskf<'_> {
     }
 }
 
-/// `P ← Φ P Φᵀ` for `Φ` the identity but for `K` rows from `o`, given as
-/// `phi` (K × n): `R = Φ_o P` replaces those rows and (by symmetry)
-/// columns, and the `K × K` block becomes `R Φ_oᵀ`, symmetrized. `P` stays
-/// exactly symmetric. `rt` is scratch (`rt[j] = R[:, j]`).
-///
-/// `Φ_o` is sparse (the model's column blocks; all zero when `X` is the
-/// model's, without a gyro): `R[:, j] = Σ_c Φ_o[:, c] P[j, c]` and
-/// `R Φ_oᵀ = Σ_c R[:, c] Φ_o[:, c]ᵀ` run over its nonzero columns only
-/// (`P[c, j] = P[j, c]`, `P` symmetric), as fixed-size K-vectors.
-pub(super) fn transform_rows<const K: usize>(
-    p: &mut DMatrix<f64>,
-    o: usize,
-    phi: &DMatrix<f64>,
-    rt: &mut Vec<SVector<f64, K>>,
-) {
-    let n = p.ncols();
-    assert_eq!(phi.nrows(), K, "transform_rows: Φ_o has K rows");
-    let nonzero = || {
-        phi.as_slice()
-            .chunks_exact(K)
-            .enumerate()
-            .filter(|(_, f)| f.iter().any(|&x| x != 0.0))
-            .map(|(c, f)| (c, SVector::<f64, K>::from_column_slice(f)))
-    };
-    let ps = p.as_mut_slice();
-    if nonzero().next().is_none() {
-        // Φ_o = 0 (X is the model's): the rows and columns are zero
-        ps[o * n..(o + K) * n].fill(0.0);
-        for col in ps.chunks_exact_mut(n) {
-            col[o..o + K].fill(0.0);
+/// The prediction's kernel (the rebase's too).
+impl Eskf<'_> {
+    // Associated functions of `Eskf`, not free functions, for the code
+    // they compile to: rustc puts a method in the codegen unit of its self
+    // type's module (`eskf`, with every method of the filter) but a free
+    // function in its own module's, where the kernel would sit apart from
+    // its callers and lose its inlining into them (more instructions per
+    // ESKF step, measured with examples/ekf_probe.rs).
+
+    /// `P ← Φ P Φᵀ` for `Φ` the identity but for `K` rows from `o`, given as
+    /// `phi` (K × n): `R = Φ_o P` replaces those rows and (by symmetry)
+    /// columns, and the `K × K` block becomes `R Φ_oᵀ`, symmetrized. `P` stays
+    /// exactly symmetric. `rt` is scratch (`rt[j] = R[:, j]`).
+    ///
+    /// `Φ_o` is sparse (the model's column blocks; all zero when `X` is the
+    /// model's, without a gyro): `R[:, j] = Σ_c Φ_o[:, c] P[j, c]` and
+    /// `R Φ_oᵀ = Σ_c R[:, c] Φ_o[:, c]ᵀ` run over its nonzero columns only
+    /// (`P[c, j] = P[j, c]`, `P` symmetric), as fixed-size K-vectors.
+    pub(super) fn transform_rows<const K: usize>(
+        p: &mut DMatrix<f64>,
+        o: usize,
+        phi: &DMatrix<f64>,
+        rt: &mut Vec<SVector<f64, K>>,
+    ) {
+        let n = p.ncols();
+        assert_eq!(phi.nrows(), K, "transform_rows: Φ_o has K rows");
+        let nonzero = || {
+            phi.as_slice()
+                .chunks_exact(K)
+                .enumerate()
+                .filter(|(_, f)| f.iter().any(|&x| x != 0.0))
+                .map(|(c, f)| (c, SVector::<f64, K>::from_column_slice(f)))
+        };
+        let ps = p.as_mut_slice();
+        if nonzero().next().is_none() {
+            // Φ_o = 0 (X is the model's): the rows and columns are zero
+            ps[o * n..(o + K) * n].fill(0.0);
+            for col in ps.chunks_exact_mut(n) {
+                col[o..o + K].fill(0.0);
+            }
+            return;
         }
-        return;
-    }
-    rt.clear();
-    rt.resize(n, SVector::zeros());
-    for (c, f) in nonzero() {
-        for (r, x) in rt.iter_mut().zip(&ps[c * n..(c + 1) * n]) {
-            *r += f * *x;
+        rt.clear();
+        rt.resize(n, SVector::zeros());
+        for (c, f) in nonzero() {
+            for (r, x) in rt.iter_mut().zip(&ps[c * n..(c + 1) * n]) {
+                *r += f * *x;
+            }
         }
-    }
-    let mut blk = SMatrix::<f64, K, K>::zeros();
-    for (c, f) in nonzero() {
-        blk += rt[c] * f.transpose();
-    }
-    // the rows o.. (K contiguous entries of each column), then the columns
-    for (col, r) in ps.chunks_exact_mut(n).zip(rt.iter()) {
-        col[o..o + K].copy_from_slice(r.as_slice());
-    }
-    for i in 0..K {
-        for (x, r) in ps[(o + i) * n..(o + i + 1) * n].iter_mut().zip(rt.iter()) {
-            *x = r[i];
+        let mut blk = SMatrix::<f64, K, K>::zeros();
+        for (c, f) in nonzero() {
+            blk += rt[c] * f.transpose();
         }
-    }
-    for j in 0..K {
+        // the rows o.. (K contiguous entries of each column), then the columns
+        for (col, r) in ps.chunks_exact_mut(n).zip(rt.iter()) {
+            col[o..o + K].copy_from_slice(r.as_slice());
+        }
         for i in 0..K {
-            ps[(o + j) * n + o + i] = 0.5 * (blk[(i, j)] + blk[(j, i)]);
+            for (x, r) in ps[(o + i) * n..(o + i + 1) * n].iter_mut().zip(rt.iter()) {
+                *x = r[i];
+            }
+        }
+        for j in 0..K {
+            for i in 0..K {
+                ps[(o + j) * n + o + i] = 0.5 * (blk[(i, j)] + blk[(j, i)]);
+            }
         }
     }
 }

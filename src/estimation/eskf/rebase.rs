@@ -2,12 +2,11 @@
 //! maps exactly by `δA' = J_l(X) δA + δX`, `δX' = J_inv(X) δX`
 //! ([`lie::inverse_jac`], [`rebase_jacobian`]), keeping every
 //! correlation. Only the rows (and, by symmetry, columns) of `[δA; δX]`
-//! change ([`transform_rows`]), so `P` stays exactly symmetric.
+//! change ([`Eskf::transform_rows`]), so `P` stays exactly symmetric.
 
 use nalgebra::{DMatrix, Isometry3, Matrix6};
 
 use super::Eskf;
-use super::predict::transform_rows;
 use crate::geometry::lie;
 
 impl Eskf<'_> {
@@ -18,7 +17,7 @@ impl Eskf<'_> {
         let mut rows = DMatrix::zeros(12, n);
         rows.view_mut((0, 0), (12, 12))
             .copy_from(&DMatrix::from_iterator(12, 12, g.iter().copied()));
-        transform_rows::<12>(&mut self.p, 0, &rows, &mut Vec::new());
+        Self::transform_rows::<12>(&mut self.p, 0, &rows, &mut Vec::new());
         self.anchor *= self.x;
         self.x = self.x.inverse();
         self.anchored = self.anchored.other();

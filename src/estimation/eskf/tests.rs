@@ -6,7 +6,6 @@ use std::path::Path;
 
 use nalgebra::{DMatrix, DVector, Isometry3, UnitQuaternion, Vector3, Vector6};
 
-use super::update::live_rows;
 use super::*;
 use crate::RobotModel;
 use crate::sensors::imu::{ImuKind, ImuModel};
@@ -355,7 +354,7 @@ fn live_rows_are_the_nonzero_runs_split_at_the_consider_bounds() {
         w[k % 3][i] = 1.0 + i as f64;
     }
     let mut live = Vec::new();
-    live_rows(&w[0], &w[1], &w[2], &(5..7), &mut live);
+    Eskf::live_rows(&w[0], &w[1], &w[2], &(5..7), &mut live);
     let want = [
         (1..3, false),
         (4..5, false),
@@ -365,10 +364,10 @@ fn live_rows_are_the_nonzero_runs_split_at_the_consider_bounds() {
     ];
     assert_eq!(live, want);
     // no consider block; a run reaching the last row
-    live_rows(&w[0], &w[1], &w[2], &(11..11), &mut live);
+    Eskf::live_rows(&w[0], &w[1], &w[2], &(11..11), &mut live);
     assert_eq!(live, [(1..3, false), (4..9, false), (10..11, false)]);
     // a consider block covering a whole run and cutting another
-    live_rows(&w[0], &w[1], &w[2], &(0..5), &mut live);
+    Eskf::live_rows(&w[0], &w[1], &w[2], &(0..5), &mut live);
     assert_eq!(
         live,
         [(1..3, true), (4..5, true), (5..9, false), (10..11, false)]
