@@ -50,7 +50,9 @@ use crate::geometry::pipe::{Pipe, TriMesh};
 use crate::kinematics::Tendons;
 use crate::locomotion::body::BodyLayout;
 use crate::locomotion::gait::{End, Gait};
-use crate::locomotion::sim::{CycleOutcome, Event, EventKind, Run, Sample};
+use crate::locomotion::record::{
+    AnchorPhase, CycleOutcome, DynamicRecord, Event, EventKind, Run, Sample,
+};
 
 /// Everything the dynamic loop needs.
 #[derive(Debug, Clone)]
@@ -86,42 +88,6 @@ pub struct DynamicSetup<'a> {
     pub height_origin: Point3<f64>,
     /// Unit axis of "height" (the pipe's axis at its start).
     pub height_axis: Vector3<f64>,
-}
-
-/// The dynamic part of a run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DynamicRecord {
-    /// Wall forces on every rapier body (chain order) at every sample.
-    pub forces: Vec<Vec<BodyForce>>,
-    /// Body ids of the rapier bodies (chain order; the top sphere belongs to
-    /// the last rigid link's body).
-    pub body_ids: Vec<String>,
-    /// Centre of mass at every sample (world, m).
-    pub com: Vec<Point3<f64>>,
-    /// Every anchored phase.
-    pub phases: Vec<AnchorPhase>,
-    /// The run ended in a fall.
-    pub fell: bool,
-    /// Sample at which the fall was detected.
-    pub fall_sample: Option<usize>,
-    /// Rapier steps taken.
-    pub steps: usize,
-    /// Mass of the robot and payload (kg).
-    pub mass: f64,
-}
-
-/// One anchored phase: from a switch (or the start) to the next.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AnchorPhase {
-    /// Cycle (1-based).
-    pub cycle: usize,
-    /// The anchored end.
-    pub end: End,
-    /// First and last sample.
-    pub samples: (usize, usize),
-    /// The anchored disk's displacement along the pipe axis (m; negative:
-    /// it slid down).
-    pub slip: f64,
 }
 
 /// A failure of the dynamic loop (bad settings reach here as errors of the
@@ -457,15 +423,12 @@ impl<'a> State<'a> {
         self.capsules();
         self.world.forces(&mut self.forces);
         self.contacts.clear();
-        match &mut self.clearance {
-            Some(c) => {
-                // The bodies' own query (exact distances); the forces come
-                // from the dynamic world.
-                if c.evaluate(&self.caps, &mut self.contacts).is_err() {
-                    self.contacts.clear();
-                }
-            }
-            None => {}
+        // The bodies' own query (exact distances); the forces come from the
+        // dynamic world.
+        if let Some(c) = &mut self.clearance
+            && c.evaluate(&self.caps, &mut self.contacts).is_err()
+        {
+            self.contacts.clear();
         }
         if self.contacts.len() != self.caps.len() {
             self.contacts.clear();

@@ -6,4 +6,5 @@
 pub mod body;
 pub mod dynamic;
 pub mod gait;
+pub mod record;
 pub mod sim;

@@ -105,7 +105,7 @@ pub struct DynamicSummary {
 /// The dynamic part of a summary.
 pub fn dynamic_summary(
     scene: &Scene,
-    d: &crate::locomotion::dynamic::DynamicRecord,
+    d: &crate::locomotion::record::DynamicRecord,
     progress: f64,
     kinematic_progress: f64,
 ) -> DynamicSummary {

@@ -124,7 +124,7 @@ pub fn events_csv(run: &Run) -> String {
 /// `sample, time (s), body, normal (N), friction (N), slip_speed (m/s),
 /// contact (0/1), penetration (m), px, py, pz (force-weighted contact
 /// point, m), fx, fy, fz (the wall's total force on the body, N)`.
-pub fn forces_csv(run: &Run, d: &crate::locomotion::dynamic::DynamicRecord) -> String {
+pub fn forces_csv(run: &Run, d: &crate::locomotion::record::DynamicRecord) -> String {
     let mut s = String::from(
         "sample,time,body,normal,friction,slip_speed,contact,penetration,px,py,pz,fx,fy,fz\n",
     );

@@ -17,9 +17,9 @@ use rapier3d_f64::parry::shape::{
 };
 
 use super::ManifoldKernel;
-use super::dispatcher::WallDispatcher;
 use super::facets::{FacetHit, NO_PARTNER, WallFace, plane_culls, prism_nearest};
 use super::kernels::{Closest, segment_polygon_closest, segment_triangle_closest};
+use super::wall::WallDispatcher;
 
 /// A wall–capsule contact manifold.
 pub(super) type Manifold = ContactManifold<ContactManifoldData, ContactData>;

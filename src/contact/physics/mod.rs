@@ -9,7 +9,8 @@
 //!   and the nalgebra → glam conversions;
 //! * `types`: the public types (links, contact states, options, errors);
 //! * `bound`: the exact centreline filter [`CentrelineBound`];
-//! * `dispatcher`: the narrow phase's query dispatcher (`WallDispatcher`);
+//! * `wall`: the wall dispatcher's data (`WallDispatcher`: faces, plane scan, kernel);
+//! * `dispatcher`: its parry traits, the narrow phase's query dispatcher;
 //! * `manifolds`: the wall–capsule contact manifolds (candidate faces, exact face manifolds,
 //!   the nearest facet);
 //! * `kernels`: the exact closest points of a core segment and a segment, a triangle or a
@@ -161,6 +162,7 @@ mod kernels;
 mod manifolds;
 mod prism;
 mod types;
+mod wall;
 
 #[cfg(test)]
 mod tests;
@@ -183,7 +185,7 @@ use rapier3d_f64::pipeline::CollisionPipeline;
 
 use crate::geometry::pipe::TriMesh;
 
-use dispatcher::WallDispatcher;
+use wall::WallDispatcher;
 
 use convert::{rot_to_glam, to_glam};
 

@@ -21,8 +21,9 @@
 //! robot climbing after its first contact (the seed code froze there).
 //!
 //! # Files
-//! - `mod.rs`: the setup, the records of a run ([`Sample`], [`Event`],
-//!   [`CycleOutcome`], [`Run`]) and [`simulate`];
+//! - `mod.rs`: the setup and [`simulate`] (the records of a run, [`Sample`],
+//!   [`Event`], [`CycleOutcome`], [`Run`], live in
+//!   [`crate::locomotion::record`], shared with the dynamic loop);
 //! - [`actuator`]: the truth's actuator error ([`Actuator`]);
 //! - `steps.rs`: the steps of the loop (evaluate a configuration, the halting
 //!   rule, advance one sample, bisect, record, switch) on the run's mutable
@@ -36,7 +37,7 @@ use crate::config::model::RobotModel;
 use crate::contact::{ContactError, ContactModel};
 use crate::kinematics::Tendons;
 use crate::locomotion::body::BodyLayout;
-use crate::locomotion::gait::{Bodies, End, Gait};
+use crate::locomotion::gait::{Bodies, Gait};
 
 pub mod actuator;
 pub mod steer;
@@ -46,6 +47,8 @@ pub use actuator::Actuator;
 pub use steer::steer_target;
 
 use steps::{Evaluator, RunState};
+
+pub use crate::locomotion::record::{CycleOutcome, Event, EventKind, Run, Sample};
 
 /// Contact rule options.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,116 +87,6 @@ pub struct Setup<'a> {
     pub height_origin: Point3<f64>,
     /// Unit axis of "height" (the pipe's axis at its start).
     pub height_axis: Vector3<f64>,
-}
-
-/// One recorded sample.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sample {
-    /// Sample index (0 = initial state).
-    pub index: usize,
-    /// Time (s).
-    pub time: f64,
-    /// Cycle (1-based; 0 for the initial state).
-    pub cycle: usize,
-    /// Interpolation parameter within the cycle.
-    pub param: f64,
-    /// Anchored end during this sample.
-    pub anchored: End,
-    /// True tendon lengths, what the robot did (m).
-    pub tendons: Vec<Tendons>,
-    /// Commanded tendon lengths, what the estimators know (m).
-    pub commanded: Vec<Tendons>,
-    /// Bottom disk pose.
-    pub bottom: Isometry3<f64>,
-    /// Top disk pose.
-    pub top: Isometry3<f64>,
-    /// Clearance of every body (m), body order.
-    pub clearances: Vec<f64>,
-    /// Largest penetration of any body (m).
-    pub penetration: f64,
-    /// Smallest clearance and its body.
-    pub min_clearance: (f64, usize),
-    /// True when any body touches the wall.
-    pub contact: bool,
-    /// True when this sample halted its cycle.
-    pub halted: bool,
-}
-
-/// What happened.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EventKind {
-    /// A body started touching the wall.
-    ContactStart,
-    /// A body stopped touching.
-    ContactEnd,
-    /// A new contact halted the cycle.
-    Halt,
-    /// A cycle ended (halted or complete) and the anchored end flipped.
-    Switch,
-}
-
-impl EventKind {
-    /// Name in `events.csv`.
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::ContactStart => "contact_start",
-            EventKind::ContactEnd => "contact_end",
-            EventKind::Halt => "halt",
-            EventKind::Switch => "switch",
-        }
-    }
-}
-
-/// One event.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Event {
-    /// Sample at which it happened.
-    pub sample: usize,
-    /// Cycle (1-based).
-    pub cycle: usize,
-    /// What.
-    pub kind: EventKind,
-    /// The body concerned, if any.
-    pub link: Option<usize>,
-    /// Free text (e.g. "bottom → top").
-    pub detail: String,
-}
-
-/// Per-cycle outcome.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CycleOutcome {
-    /// Cycle (1-based).
-    pub cycle: usize,
-    /// Anchored end during the cycle.
-    pub anchored: End,
-    /// Halted by contact (else completed).
-    pub halted: bool,
-    /// Body that halted it.
-    pub halt_link: Option<usize>,
-    /// Last sample of the cycle.
-    pub last_sample: usize,
-    /// Parameter reached.
-    pub param: f64,
-    /// The new anchor pose after the switch (the cycle base).
-    pub new_anchor: Isometry3<f64>,
-}
-
-/// A whole run.
-#[derive(Debug, Clone)]
-pub struct Run {
-    /// Body ids.
-    pub layout: BodyLayout,
-    /// Every recorded sample.
-    pub samples: Vec<Sample>,
-    /// Every event.
-    pub events: Vec<Event>,
-    /// Every cycle's outcome.
-    pub cycles: Vec<CycleOutcome>,
-    /// Contact evaluations performed (samples + bisection steps).
-    pub evaluations: usize,
-    /// Forces, slips and the outcome of a dynamic-model run
-    /// ([`crate::locomotion::dynamic`]); `None` for the kinematic models.
-    pub dynamics: Option<crate::locomotion::dynamic::DynamicRecord>,
 }
 
 impl Run {

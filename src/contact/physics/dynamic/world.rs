@@ -51,7 +51,7 @@ use rapier3d_f64::parry::mass_properties::MassProperties;
 use rapier3d_f64::pipeline::PhysicsWorld;
 
 use super::super::ManifoldKernel;
-use super::super::dispatcher::WallDispatcher;
+use super::super::wall::WallDispatcher;
 use super::chain::{JointTarget, PrbChain};
 use crate::geometry::pipe::TriMesh;
 
@@ -219,9 +219,11 @@ impl DynamicWorld {
                 got: targets.len(),
             });
         }
-        let mut world = PhysicsWorld::default();
-        world.gravity = v_to(&opts.gravity);
-        world.integration_parameters = integration(opts);
+        let mut world = PhysicsWorld {
+            gravity: v_to(&opts.gravity),
+            integration_parameters: integration(opts),
+            ..PhysicsWorld::default()
+        };
         let wall_handle = match wall {
             Some(mesh) => {
                 let vertices: Vec<Vector> = mesh.vertices.iter().map(|p| v_to(&p.coords)).collect();
