@@ -59,6 +59,7 @@ fn main() {
             friction: env("MU", 0.5),
             gravity: Vector3::new(0.0, ga.sin(), -ga.cos()) * 9.80665 * env("GS", 1.0),
             sweeps: env("SW", 1),
+            contact_frequency: env("HZ", 0.0),
             substeps: env("SUB", 2),
             kernel: match std::env::var("KERNEL").as_deref() {
                 Ok("facets") => kresling::contact::physics::ManifoldKernel::ExactFacets,

@@ -64,7 +64,7 @@
 //! # dynamic only (model = "dynamic"):
 //! friction = 0.5          # Coulomb μ of the wall contact
 //! dt = 0.005              # rapier step (s), ≤ the sample period
-//! substeps = 2            # solver substeps per step
+//! substeps = 4            # solver substeps per step
 //! anchor_force = 0.5      # N: the free end anchors at this wall normal force
 //! release_force = 0.1     # N: a released end counts as lifted below this
 //! release_samples = 20    # most samples a release may take
@@ -169,7 +169,7 @@ impl Default for DynamicSpec {
         Self {
             friction: 0.5,
             dt: 0.005,
-            substeps: 2,
+            substeps: 4,
             anchor_force: 0.5,
             release_force: 0.1,
             release_samples: 20,

@@ -70,6 +70,12 @@ pub struct DynamicOptions {
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep.
     pub sweeps: usize,
+    /// Natural frequency of the contact constraints (Hz; rapier's contact
+    /// softness, default 1000). rapier's defaults (30 Hz, 60 Hz against fixed
+    /// bodies) are for human-scale bodies: a gram-scale link pressed with
+    /// ~1 N sank 1.6 mm into the wall; at 1000 Hz it sinks a few µm.
+    /// `0`: rapier's defaults.
+    pub contact_frequency: f64,
     /// How the wall–link contact manifolds are built (the kinematic physics
     /// model's kernels; default: the nearest facet's closest point, one
     /// contact point per link and facet group).
@@ -83,9 +89,10 @@ impl Default for DynamicOptions {
             friction: 0.5,
             gravity: Vector3::new(0.0, 0.0, -9.80665),
             prediction_distance: 1e-3,
-            substeps: 2,
+            substeps: 4,
             sweeps: 1,
             kernel: ManifoldKernel::NearestFacet,
+            contact_frequency: 1000.0,
         }
     }
 }
@@ -531,7 +538,7 @@ impl DynamicWorld {
 
 /// Rapier's integration parameters for the options.
 fn integration(opts: &DynamicOptions) -> IntegrationParameters {
-    IntegrationParameters {
+    let mut p = IntegrationParameters {
         dt: opts.dt,
         num_solver_iterations: opts.substeps.max(1),
         num_internal_pgs_iterations: opts.sweeps.max(1),
@@ -545,6 +552,15 @@ fn integration(opts: &DynamicOptions) -> IntegrationParameters {
         // stale manifold reference (a rapier panic), and one manifold per
         // link needs no clustering.
         contact_clustering: false,
+        // Friction in the position-correction (bias) pass too: without it a
+        // body held by stiff contacts at 97 % of the friction limit crept down
+        // a slope by millimetres per second (`tests/dynamic.rs`).
+        friction_in_bias_pass: true,
         ..IntegrationParameters::default()
+    };
+    if opts.contact_frequency > 0.0 {
+        p.contact_softness.natural_frequency = opts.contact_frequency;
+        p.static_contact_softness.natural_frequency = opts.contact_frequency;
     }
+    p
 }
