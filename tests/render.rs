@@ -1,8 +1,8 @@
 //! Offscreen renders: every image exists with its stated size, is not
 //! blank and has its title drawn; renders are byte-identical run to run;
 //! `kresling render DIR` redraws exactly what the run drew; the
-//! `[render]` section and `estimates.csv` are read; bad folders are bad
-//! input, not panics.
+//! `[render]` section, `estimates.csv` and `forces.csv` are read; bad
+//! folders are bad input, not panics.
 
 #[path = "common/cli.rs"]
 mod cli;
@@ -118,6 +118,10 @@ fn climb_straight_renders_every_image_and_render_dir_redraws_them() {
         !r.contains_key("estimation.png"),
         "no estimates.csv, no estimation plot"
     );
+    assert!(!dir.join("forces.csv").exists(), "a kinematic run");
+    for p in ["forces.png", "forces3d.png"] {
+        assert!(!r.contains_key(p), "{p} drawn without forces.csv");
+    }
     let html = std::fs::read_to_string(dir.join("report.html")).expect("report");
     assert!(html.contains("data:image/png;base64,") && html.contains("data:image/gif;base64,"));
     assert!(
@@ -127,6 +131,7 @@ fn climb_straight_renders_every_image_and_render_dir_redraws_them() {
     for p in pngs {
         assert!(html.contains(p), "{p} not in the report");
     }
+    assert!(!html.contains("forces.png") && !html.contains("forces3d.png"));
     // the inputs copy loads on its own
     assert!(dir.join("inputs/scene.toml").is_file() && dir.join("inputs/robot.toml").is_file());
     // `render DIR` gives the same bytes
@@ -404,6 +409,201 @@ fn renders_draw_the_truth_robot_not_the_nominal_one() {
     assert!(
         nominal_miss > 2e-4,
         "the nominal model should miss the recorded poses (max {nominal_miss} m)"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A small dynamic run in `dir/out`: the two-end worm gait of the render
+/// demo in the straight pipe, 10 samples per cycle, one repeat.
+fn dynamic_run(dir: &Path) -> PathBuf {
+    let robot = format!("{}/models/kresling-3.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = format!(
+        r#"name = "worm4"
+description = "dynamic render test"
+robot = {robot:?}
+seed = 1
+
+[pipe]
+kind = "straight"
+radius = 0.0175
+start = [0.0, 0.0, -0.3]
+axis = [0.0, 0.0, 1.0]
+length = 2.0
+
+[initial]
+position = [0.0, 0.0, 0.0]
+rpy = [0.0, 0.0, 0.0]
+tendons = [[0.033, 0.051, 0.051], [0.045, 0.045, 0.045], [0.045, 0.045, 0.045]]
+
+[gait]
+profile = "exact"
+samples_per_cycle = 10
+sample_period = 0.05
+repeat = 1
+
+[[gait.cycles]]
+tendons = [[0.033, 0.051, 0.051], [0.06, 0.06, 0.06], [0.045, 0.045, 0.045]]
+
+[[gait.cycles]]
+tendons = [[0.033, 0.051, 0.051], [0.06, 0.06, 0.06], [0.033, 0.051, 0.051]]
+
+[[gait.cycles]]
+tendons = [[0.045, 0.045, 0.045], [0.045, 0.045, 0.045], [0.033, 0.051, 0.051]]
+
+[[gait.cycles]]
+tendons = [[0.033, 0.051, 0.051], [0.045, 0.045, 0.045], [0.033, 0.051, 0.051]]
+
+[contact]
+model = "dynamic"
+anchor_force = 1.0
+release_force = 0.3
+release_samples = 20
+bodies = "whole"
+facets = 64
+axial_step = 0.01
+"#
+    );
+    std::fs::create_dir_all(dir).expect("mkdir");
+    let sc = dir.join("scene.toml");
+    std::fs::write(&sc, scene).expect("write");
+    let out = dir.join("out");
+    ok(&["run", s(&sc), "--out", s(&out), "--quiet"]);
+    out
+}
+
+/// Pixels of `img` in the box `x0..x1`, `y0..y1` within `tol` (per
+/// channel) of `c`, per row.
+fn colour_rows(
+    img: &image::RgbImage,
+    c: [f32; 3],
+    tol: i32,
+    (x0, x1): (u32, u32),
+    (y0, y1): (u32, u32),
+) -> Vec<usize> {
+    let want = kresling::render::font::rgb(c);
+    let want = [want.0, want.1, want.2];
+    (y0..y1)
+        .map(|y| {
+            (x0..x1)
+                .filter(|&x| {
+                    let p = img.get_pixel(x, y);
+                    (0..3).all(|k| (p[k] as i32 - want[k] as i32).abs() <= tol)
+                })
+                .count()
+        })
+        .collect()
+}
+
+#[test]
+fn dynamic_run_renders_the_force_chart_and_the_3d_force_view() {
+    let dir = tmp("dynamic");
+    let out = dynamic_run(&dir);
+    assert!(out.join("forces.csv").is_file());
+    let r = renders(&out);
+    for p in ["forces.png", "forces3d.png"] {
+        let b = r
+            .get(p)
+            .unwrap_or_else(|| panic!("{p} missing: {:?}", r.keys()));
+        check_png(b, p, 960, 720);
+    }
+    // the anchor_force line: a dashed horizontal line across the plot
+    // area of the top panel (a), in its own colour
+    let img = image::load_from_memory(&r["forces.png"])
+        .expect("png")
+        .to_rgb8();
+    let rows = colour_rows(
+        &img,
+        kresling::render::charts::C_THRESHOLD,
+        6,
+        (100, 680),
+        (0, 720),
+    );
+    let (y, n) = rows
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, n)| **n)
+        .map(|(y, n)| (y, *n))
+        .expect("rows");
+    assert!(n > 250, "no threshold line ({n} px in the best row)");
+    assert!(
+        (60..280).contains(&y),
+        "threshold line at y = {y}, not in panel (a)"
+    );
+    // the force arrows: in the 3D view (left 55 %), not only the legend's key
+    let img = image::load_from_memory(&r["forces3d.png"])
+        .expect("png")
+        .to_rgb8();
+    let arrows: usize = colour_rows(
+        &img,
+        kresling::render::scene3d::C_FORCE,
+        12,
+        (0, 528),
+        (60, 720),
+    )
+    .iter()
+    .sum();
+    assert!(arrows > 150, "no force arrows in the 3D view ({arrows} px)");
+    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
+    for (p, caption) in [
+        ("forces.png", "slip speed of each end"),
+        ("forces3d.png", "largest total normal force"),
+    ] {
+        assert!(
+            html.contains(p) && html.contains(caption),
+            "{p} not in the report"
+        );
+    }
+    // `render DIR` draws the same bytes again
+    ok(&["render", s(&out)]);
+    let again = renders(&out);
+    for p in ["forces.png", "forces3d.png"] {
+        assert!(again[p] == r[p], "{p} differs on `render DIR`");
+    }
+
+    // a fall is marked in panel (c): a dashed vertical line at its sample
+    let sp = out.join("summary.json");
+    let mut sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sp).expect("summary")).expect("json");
+    if sum["fell"] != serde_json::Value::Bool(true) {
+        sum["fell"] = true.into();
+        sum["fall_sample"] = 30.into();
+        std::fs::write(&sp, sum.to_string()).expect("write");
+        ok(&["render", s(&out)]);
+        let img = image::load_from_memory(&renders(&out)["forces.png"])
+            .expect("png")
+            .to_rgb8();
+        let tall = (100..680)
+            .filter(|&x| {
+                colour_rows(
+                    &img,
+                    kresling::render::charts::C_FALL,
+                    4,
+                    (x, x + 1),
+                    (500, 670),
+                )
+                .iter()
+                .sum::<usize>()
+                    > 60
+            })
+            .count();
+        assert!(tall > 0, "no fall marker in panel (c)");
+    }
+
+    // a bad number in forces.csv is bad input naming the file, line and column
+    let path = out.join("forces.csv");
+    let text = std::fs::read_to_string(&path).expect("forces");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let fy = header.iter().position(|h| *h == "fy").expect("fy column");
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[4].split(',').map(String::from).collect();
+    f[fy] = "0.1x".into();
+    lines[4] = f.join(",");
+    std::fs::write(&path, lines.join("\n") + "\n").expect("write");
+    let (code, _, err) = kresling(&["render", s(&out)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("forces.csv:5:") && err.contains("`fy`") && err.contains("0.1x"),
+        "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

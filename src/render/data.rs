@@ -1,6 +1,6 @@
 //! Reading a run's output folder back: the scene copy in `inputs/`,
 //! `trajectory.csv`, `events.csv`, `clearance.csv`, `summary.json` and, when
-//! present, `estimates.csv`. Columns are found by header name, so columns
+//! present, `estimates.csv` and `forces.csv` (dynamic runs). Columns are found by header name, so columns
 //! added later do not break the renderer.
 
 use std::collections::HashMap;
@@ -83,6 +83,33 @@ pub struct EstimateRow {
     pub nees: Option<f64>,
 }
 
+/// One row of `forces.csv` (one per sample per rapier body of a dynamic
+/// run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceRow {
+    /// Sample.
+    pub sample: usize,
+    /// Time (s).
+    pub time: f64,
+    /// Body id: `bottom`, `s{k}a{j}` (chord link j of section k) or
+    /// `s{k}L` (section k's rigid link).
+    pub body: String,
+    /// Normal force magnitude (N).
+    pub normal: f64,
+    /// Friction force magnitude (N).
+    pub friction: f64,
+    /// Slip speed at the contact (m/s).
+    pub slip_speed: f64,
+    /// The body touches the wall.
+    pub contact: bool,
+    /// Penetration (m).
+    pub penetration: f64,
+    /// Force-weighted contact point (world, m).
+    pub point: Point3<f64>,
+    /// The wall's total force on the body (world, N).
+    pub force: Vector3<f64>,
+}
+
 /// Everything the renderer reads from a run folder.
 #[derive(Debug, Clone)]
 pub struct RunData {
@@ -102,6 +129,8 @@ pub struct RunData {
     pub summary: serde_json::Value,
     /// `estimates.csv`, if present.
     pub estimates: Option<Vec<EstimateRow>>,
+    /// `forces.csv`, if present (dynamic runs).
+    pub forces: Option<Vec<ForceRow>>,
 }
 
 fn read_text(path: &Path) -> Result<String, RenderError> {
@@ -426,6 +455,89 @@ pub fn parse_estimates(path: &Path, text: &str) -> Result<Vec<EstimateRow>, Rend
     Ok(out)
 }
 
+/// Parse `forces.csv` (columns `sample,time,body,normal,friction,
+/// slip_speed,contact,penetration,px,py,pz,fx,fy,fz`).
+pub fn parse_forces(path: &Path, text: &str) -> Result<Vec<ForceRow>, RenderError> {
+    let csv = Csv::parse(path, text)?;
+    let names = [
+        "normal",
+        "friction",
+        "slip_speed",
+        "penetration",
+        "px",
+        "py",
+        "pz",
+        "fx",
+        "fy",
+        "fz",
+    ];
+    let nc: Vec<usize> = names.iter().map(|n| csv.col(n)).collect::<Result<_, _>>()?;
+    let (cs, ct, cb, cc) = (
+        csv.col("sample")?,
+        csv.col("time")?,
+        csv.col("body")?,
+        csv.col("contact")?,
+    );
+    let mut out = Vec::with_capacity(csv.rows.len());
+    for (line, f) in &csv.rows {
+        let line = *line;
+        let mut v = [0.0; 10];
+        for ((x, c), n) in v.iter_mut().zip(&nc).zip(names) {
+            *x = csv.f64_at(line, f, *c, n)?;
+        }
+        let contact = match f[cc].trim() {
+            "0" => false,
+            "1" => true,
+            other => {
+                return Err(bad(
+                    path,
+                    line,
+                    format!("column `contact`: {other:?} must be 0 or 1"),
+                ));
+            }
+        };
+        let body = f[cb].trim();
+        if body.is_empty() {
+            return Err(bad(path, line, "column `body`: empty body id"));
+        }
+        out.push(ForceRow {
+            sample: csv.usize_at(line, f, cs, "sample")?,
+            time: csv.f64_at(line, f, ct, "time")?,
+            body: body.to_string(),
+            normal: v[0],
+            friction: v[1],
+            slip_speed: v[2],
+            contact,
+            penetration: v[3],
+            point: Point3::new(v[4], v[5], v[6]),
+            force: Vector3::new(v[7], v[8], v[9]),
+        });
+    }
+    Ok(out)
+}
+
+/// Which ends a body of `forces.csv` belongs to, `(bottom, top)`, for a
+/// robot of `sections` sections, grouped as the dynamic model's
+/// `PrbChain::end_bodies` groups them: the bottom end is `bottom` and
+/// section 1's chord links, the top end the last section's chord links
+/// and rigid link; `(false, false)` for the bodies in between.
+pub fn body_ends(id: &str, sections: usize) -> (bool, bool) {
+    if id == "bottom" {
+        return (true, false);
+    }
+    let Some(rest) = id.strip_prefix('s') else {
+        return (false, false);
+    };
+    let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+    let Ok(k) = digits.parse::<usize>() else {
+        return (false, false);
+    };
+    let kind = &rest[digits.len()..];
+    let chord = kind.starts_with('a');
+    let rigid = kind == "L";
+    (chord && k == 1, k == sections && (chord || rigid))
+}
+
 impl RunData {
     /// Load a run folder written by `kresling run`.
     pub fn load(dir: &Path) -> Result<Self, RenderError> {
@@ -468,6 +580,12 @@ impl RunData {
         } else {
             None
         };
+        let forces_path = dir.join("forces.csv");
+        let forces = if forces_path.is_file() {
+            Some(parse_forces(&forces_path, &read_text(&forces_path)?)?)
+        } else {
+            None
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             scene,
@@ -477,6 +595,7 @@ impl RunData {
             clearance,
             summary,
             estimates,
+            forces,
         })
     }
 

@@ -13,6 +13,8 @@
 //! | `tube.png` | swept solid tube of the body radius along the moving disk's path, coloured by anchored end | always |
 //! | `estimation.png`, `rmse.png` | error vs sample per estimator with 3σ bands; RMSE bars | with `estimates.csv` |
 //! | `clearance.png`, `contacts.png` | clearance per link group; contact timeline | with a pipe |
+//! | `forces.png` | the wall's normal and friction force on each end (and the bodies between) and each end's slip speed vs sample, `anchor_force` and `release_force` dashed, anchored end shaded, the fall marked | with `forces.csv` (dynamic runs) |
+//! | `forces3d.png` | the body along the simulated chain in the pipe at the sample of the largest total normal force, an arrow along the wall's force on every touching body from its contact point | with `forces.csv` and a pipe |
 //! | `climb.gif` | the robot climbing, one frame every `gif_step` samples, anchored disk highlighted | always |
 //! | `DIR/report.html` | scene, summary tables, every image embedded | always |
 //!
@@ -159,13 +161,17 @@ pub enum ImageKind {
     Clearance,
     /// 8b. Contact timeline.
     Contacts,
+    /// 8c. Wall forces and slip vs sample (dynamic runs).
+    Forces,
+    /// 8d. Wall forces in 3D (dynamic runs in a pipe).
+    Forces3d,
     /// 9. The animation.
     Animation,
 }
 
 impl ImageKind {
     /// Every kind, in report order.
-    pub const ALL: [ImageKind; 11] = [
+    pub const ALL: [ImageKind; 13] = [
         ImageKind::Shape,
         ImageKind::Orientation,
         ImageKind::Trajectory,
@@ -176,6 +182,8 @@ impl ImageKind {
         ImageKind::Rmse,
         ImageKind::Clearance,
         ImageKind::Contacts,
+        ImageKind::Forces,
+        ImageKind::Forces3d,
         ImageKind::Animation,
     ];
 
@@ -192,6 +200,8 @@ impl ImageKind {
             ImageKind::Rmse => "rmse.png",
             ImageKind::Clearance => "clearance.png",
             ImageKind::Contacts => "contacts.png",
+            ImageKind::Forces => "forces.png",
+            ImageKind::Forces3d => "forces3d.png",
             ImageKind::Animation => "climb.gif",
         }
     }
@@ -213,6 +223,12 @@ impl ImageKind {
             ImageKind::Rmse => "estimation RMSE per estimator",
             ImageKind::Clearance => "clearance to the wall per link group",
             ImageKind::Contacts => "contact timeline, halts and mode switches",
+            ImageKind::Forces => {
+                "wall normal force, friction force and slip speed of each end vs sample, anchor_force dashed, anchored end shaded, the fall marked"
+            }
+            ImageKind::Forces3d => {
+                "the body along the simulated chain in the pipe at the sample of the largest total normal force, with the wall's force on every touching body"
+            }
             ImageKind::Animation => "the climb, animated (anchored disk highlighted)",
         }
     }
@@ -225,6 +241,10 @@ impl ImageKind {
             }
             ImageKind::Estimation | ImageKind::Rmse => {
                 data.estimates.as_ref().is_some_and(|e| !e.is_empty())
+            }
+            ImageKind::Forces => data.forces.as_ref().is_some_and(|f| !f.is_empty()),
+            ImageKind::Forces3d => {
+                data.forces.as_ref().is_some_and(|f| !f.is_empty()) && data.scene.pipe.is_some()
             }
             _ => true,
         }
@@ -263,6 +283,8 @@ pub fn render_kind(kind: ImageKind, data: &RunData) -> Result<Vec<u8>, RenderErr
         ImageKind::Rmse => charts::rmse_chart(data, data.estimates.as_deref().unwrap_or(&[]))?,
         ImageKind::Clearance => charts::clearance(data)?,
         ImageKind::Contacts => charts::contacts(data)?,
+        ImageKind::Forces => charts::forces(data)?,
+        ImageKind::Forces3d => scene3d::forces3d(data)?,
         ImageKind::Animation => return gif::animation(data),
     };
     pic.png()

@@ -26,10 +26,13 @@ pub fn anchored_spans(data: &RunData) -> Vec<(End, f64, f64)> {
     out
 }
 
-fn shade_spans<'a, 'b: 'a>(
+/// The spans in which each end is anchored, shaded over the y range `y`;
+/// with a legend entry each when `labelled`.
+pub(super) fn shade_spans<'a, 'b: 'a>(
     chart: &mut Chart<'a, 'b>,
     data: &RunData,
     y: (f64, f64),
+    labelled: bool,
 ) -> Result<(), RenderError> {
     let spans = anchored_spans(data);
     for (end, c, name) in [
@@ -45,9 +48,11 @@ fn shade_spans<'a, 'b: 'a>(
         if rects.is_empty() {
             continue;
         }
-        chart
-            .draw_series(rects)
-            .map_err(de)?
+        let series = chart.draw_series(rects).map_err(de)?;
+        if !labelled {
+            continue;
+        }
+        series
             .label(format!("{name} (shaded)"))
             .legend(move |(x, y)| {
                 Rectangle::new([(x, y - 6), (x + 22, y + 6)], rgb(c).mix(0.35).filled())
@@ -77,7 +82,7 @@ pub fn height(data: &RunData) -> Result<Pic, RenderError> {
         let area = root.margin(TITLE_BAND, 0, 0, 0);
         let mut chart = build(&area, x, y, "")?;
         mesh(&mut chart, &sample_desc(data), "height (m)")?;
-        shade_spans(&mut chart, data, y)?;
+        shade_spans(&mut chart, data, y, true)?;
         for (pts, c, name) in [(&hb, C_BOTTOM, "bottom disk"), (&ht, C_TOP, "top disk")] {
             let st = rgb(c).stroke_width(2);
             chart

@@ -1,6 +1,7 @@
 //! The 2D plots, drawn with plotters' bitmap backend: height vs sample,
 //! estimation errors and RMSE, clearance per link group, the contact
-//! timeline and the analytic-vs-physics comparison.
+//! timeline, the wall forces and slip of a dynamic run and the
+//! analytic-vs-physics comparison.
 //!
 //! This module holds what every chart shares (the canvas, axis ranges, the
 //! chart frame, mesh and series labels); each kind of chart lives in a
@@ -8,6 +9,7 @@
 
 mod compare;
 mod estimation;
+mod forces;
 mod height;
 mod wall;
 
@@ -23,6 +25,7 @@ use crate::locomotion::gait::End;
 
 pub use compare::compare;
 pub use estimation::{estimation, rmse, rmse_chart};
+pub use forces::{C_FALL, C_THRESHOLD, ForceSeries, fall_sample, force_series, forces};
 pub use height::{anchored_spans, height};
 pub use wall::{clearance, contact_intervals, contacts, groups};
 

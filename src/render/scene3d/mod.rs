@@ -1,11 +1,13 @@
 //! The 3D images: robot shape, tip orientation, climb in free space, climb
-//! in the pipe, the swept tube, and the body-in-pipe frame the GIF uses.
+//! in the pipe, the swept tube, the wall forces of a dynamic run, and the
+//! body-in-pipe frame the GIF uses.
 //!
 //! This module holds the palette and what every view shares (bounds,
 //! rasterising with the text overlay, labels, the footer); the pieces
 //! (body, pipe wall), the layouts and each image live in the children.
 
 mod climb;
+mod forces;
 mod layout;
 mod orientation;
 mod parts;
@@ -23,6 +25,7 @@ use super::raster::Raster;
 use super::{Pic, RenderError};
 
 pub use climb::{climb_free, climb_pipe};
+pub use forces::{C_FORCE, forces3d, peak_force_sample};
 pub use orientation::{estimator_names, orientation};
 pub use parts::{add_body, add_pipe};
 pub use shape::{shape, shape_sample};
