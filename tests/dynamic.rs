@@ -264,8 +264,9 @@ fn plane(n: &Vector3<f64>) -> TriMesh {
 
 /// The robot lying on a plane inclined at `alpha` (its axis along the
 /// slope, so that it cannot roll), friction `mu`: how far it slides down in
-/// 1 s after 0.5 s of settling.
-fn slide(mu: f64, alpha: f64) -> f64 {
+/// 1 s after 0.5 s of settling, and the wall's total force on it at the end
+/// (N, world).
+fn slide(mu: f64, alpha: f64) -> (f64, Vector3<f64>) {
     let m = model(4, 0.3);
     let chain = PrbChain::new(&m, 0.0);
     let mut targets = Vec::new();
@@ -300,14 +301,22 @@ fn slide(mu: f64, alpha: f64) -> f64 {
             assert!(b.penetration <= 5e-4, "penetration: {b:?}");
         }
     }
-    (w.center_of_mass() - p0).dot(&downhill)
+    let total: Vector3<f64> = f.iter().map(|b| b.force).sum();
+    ((w.center_of_mass() - p0).dot(&downhill), total)
 }
 
 #[test]
 fn friction_ramp_sticks_below_tan_alpha_equals_mu_and_slides_above() {
     for mu in [0.2, 0.4, 0.6, 0.8] {
-        let stick = slide(mu, (0.97 * mu).atan());
-        let slip = slide(mu, (1.03 * mu).atan());
+        let (stick, wall) = slide(mu, (0.97 * mu).atan());
+        let (slip, _) = slide(mu, (1.03 * mu).atan());
+        // At rest the wall carries the weight: normal and friction forces sum
+        // to −m g (m = 26 g).
+        let weight = Vector3::new(0.0, 0.0, -G * model(4, 0.3).total_mass());
+        assert!(
+            (wall + weight).norm() < 0.02 * weight.norm(),
+            "mu {mu}: wall force {wall:?} against the weight {weight:?}"
+        );
         // Sliding at 3 % over the limit: a = g cos α (tan α − μ) ≈ 0.03 μ g cos α.
         let a = G * (1.03f64 * mu).atan().cos() * 0.03 * mu;
         eprintln!(

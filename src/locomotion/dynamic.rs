@@ -260,6 +260,8 @@ impl<'a> State<'a> {
         let mut targets = Vec::new();
         chain.targets(model, &placed, &mut targets);
         let mass = chain.mass();
+        let chain_lengths: Vec<f64> = chain.links.iter().map(|l| l.length).collect();
+        let chain_radii: Vec<f64> = chain.links.iter().map(|l| l.radius).collect();
         let body_ids: Vec<String> = chain.links.iter().map(|l| l.id.clone()).collect();
         let mut ids = body_ids.clone();
         ids.push("top".into());
@@ -301,6 +303,9 @@ impl<'a> State<'a> {
             },
             rec: DynamicRecord {
                 forces: Vec::new(),
+                poses: Vec::new(),
+                lengths: chain_lengths.clone(),
+                radii: chain_radii.clone(),
                 body_ids,
                 com: Vec::new(),
                 phases: Vec::new(),
@@ -492,6 +497,7 @@ impl<'a> State<'a> {
             halted,
         });
         self.rec.forces.push(self.forces.clone());
+        self.rec.poses.push(self.poses.clone());
         let com = self.world.center_of_mass();
         self.rec.com.push(com);
         self.run.evaluations += 1;

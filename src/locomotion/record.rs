@@ -125,6 +125,14 @@ pub struct Run {
 pub struct DynamicRecord {
     /// Wall forces on every rapier body (chain order) at every sample.
     pub forces: Vec<Vec<BodyForce>>,
+    /// World pose of every rapier body (chain order; origin at the body's
+    /// joint with its parent, z along its core segment) at every sample.
+    pub poses: Vec<Vec<Isometry3<f64>>>,
+    /// Core segment length of every rapier body (m): body `i` spans
+    /// `poses[s][i] * (0, 0, 0 … lengths[i])`.
+    pub lengths: Vec<f64>,
+    /// Capsule radius of every rapier body (m).
+    pub radii: Vec<f64>,
     /// Body ids of the rapier bodies (chain order; the top sphere belongs to
     /// the last rigid link's body).
     pub body_ids: Vec<String>,

@@ -152,3 +152,23 @@ pub fn forces_csv(run: &Run, d: &crate::locomotion::record::DynamicRecord) -> St
     }
     s
 }
+
+/// `bodies.csv` (dynamic model): the pose of every rapier body at every
+/// sample: `sample, time (s), body, length (m), radius (m), x, y, z, qw, qx,
+/// qy, qz` (the body frame's origin is its joint with its parent, its z axis
+/// runs along its core segment of `length`; quaternion `[w, x, y, z]`).
+pub fn bodies_csv(run: &Run, d: &crate::locomotion::record::DynamicRecord) -> String {
+    let mut s = String::from("sample,time,body,length,radius,x,y,z,qw,qx,qy,qz\n");
+    for (x, poses) in run.samples.iter().zip(&d.poses) {
+        for ((p, id), (l, r)) in poses
+            .iter()
+            .zip(&d.body_ids)
+            .zip(d.lengths.iter().zip(&d.radii))
+        {
+            let _ = write!(s, "{},{},{},{},{}", x.index, x.time, id, l, r);
+            pose_cols(&mut s, p);
+            s.push('\n');
+        }
+    }
+    s
+}

@@ -135,6 +135,10 @@ pub fn write_outputs(
             &dir.join("forces.csv"),
             tables::forces_csv(run, d).as_bytes(),
         )?;
+        write(
+            &dir.join("bodies.csv"),
+            tables::bodies_csv(run, d).as_bytes(),
+        )?;
     }
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;

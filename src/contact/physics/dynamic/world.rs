@@ -493,7 +493,16 @@ impl DynamicWorld {
                             0.0
                         };
                         f.coulomb_ratio = f.coulomb_ratio.max(ratio);
-                        f.force += n * fn_;
+                        // The friction force's direction: the solver's last
+                        // friction impulse as a world vector (it applies to
+                        // collider 1's body), its size the total over the step.
+                        let tw = v_from(pt.data.warmstart_tangent_world) * -sign;
+                        let t_dir = if tw.norm() > 0.0 {
+                            tw / tw.norm()
+                        } else {
+                            Vector3::zeros()
+                        };
+                        f.force += n * fn_ + t_dir * ft;
                     }
                 }
             }
@@ -501,12 +510,6 @@ impl DynamicWorld {
                 f.contact = true;
                 f.point = Point3::from(weighted / f.normal);
                 f.slip_speed = slip_weighted / f.normal;
-                // The friction part of the total force: its magnitude only
-                // (the tangent basis is the solver's, not exposed per point).
-                let nf = f.force.norm();
-                if nf > 0.0 {
-                    f.force *= (nf * nf + f.friction * f.friction).sqrt() / nf;
-                }
             }
             out.push(f);
         }
