@@ -361,3 +361,39 @@ fn a_free_body_falls_at_g() {
         assert!((a.rotation - b.rotation).norm() < 1e-9 && (a.axial - b.axial).abs() < 1e-9);
     }
 }
+
+/// The kinematic limit: with every stiffness ×1000 and no gravity, the free
+/// body takes the PCC shape of the commanded lengths. Over `climb-straight`'s
+/// gait (in free space: nothing to anchor against), the top disk's pose
+/// relative to the bottom disk's stays within 0.5 mm and 0.5 mrad of the PCC
+/// forward kinematics of the commanded lengths at every sample.
+#[test]
+fn stiff_body_without_gravity_takes_the_pcc_shape() {
+    use kresling::config::scene::Scene;
+    use kresling::contact::ModelKind;
+    let mut s = Scene::load(Path::new("scenes/climb-straight.toml")).expect("scene");
+    s.pipe = None;
+    s.contact.model = ModelKind::Dynamic;
+    s.world.gravity = Vector3::zeros();
+    for sec in &mut s.model.sections {
+        sec.dynamics.bending_stiffness *= 1000.0;
+        sec.dynamics.axial_stiffness *= 1000.0;
+        sec.dynamics.torsional_stiffness *= 1000.0;
+    }
+    // Fewer samples per cycle: the same shapes, a shorter test.
+    for c in &mut s.gait.cycles {
+        c.samples = 25;
+    }
+    s.gait.cycles.truncate(4);
+    let (run, _) = kresling::run::simulate(&s, ModelKind::Dynamic, |_, _| {}).expect("run");
+    assert!(run.samples.len() > 90);
+    let (mut worst_p, mut worst_r) = (0.0f64, 0.0f64);
+    for x in &run.samples {
+        let rel = x.bottom.inverse() * x.top;
+        let want = kresling::kinematics::tip(&s.model.sections, &x.commanded).expect("fk");
+        worst_p = worst_p.max((rel.translation.vector - want.translation.vector).norm());
+        worst_r = worst_r.max(rel.rotation.angle_to(&want.rotation));
+    }
+    eprintln!("kinematic limit: largest top-disk error {worst_p:.3e} m, {worst_r:.3e} rad");
+    assert!(worst_p < 5e-4 && worst_r < 5e-4, "{worst_p} m, {worst_r} rad");
+}
