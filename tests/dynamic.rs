@@ -395,5 +395,57 @@ fn stiff_body_without_gravity_takes_the_pcc_shape() {
         worst_r = worst_r.max(rel.rotation.angle_to(&want.rotation));
     }
     eprintln!("kinematic limit: largest top-disk error {worst_p:.3e} m, {worst_r:.3e} rad");
-    assert!(worst_p < 5e-4 && worst_r < 5e-4, "{worst_p} m, {worst_r} rad");
+    assert!(
+        worst_p < 5e-4 && worst_r < 5e-4,
+        "{worst_p} m, {worst_r} rad"
+    );
+}
+
+/// Every shipped dynamic scene: Coulomb's law holds at every contact of
+/// every sample (|F_t| ≤ μ F_n (1 + 1e-3)), no body sinks more than 0.5 mm
+/// into the wall, and the outcome is the one the scene is for: the
+/// low-friction scene falls, the others climb.
+#[test]
+fn shipped_dynamic_scenes_obey_coulomb_and_do_what_they_say() {
+    use kresling::config::scene::Scene;
+    use kresling::contact::ModelKind;
+    use rayon::prelude::*;
+    let mut paths: Vec<_> = std::fs::read_dir("scenes")
+        .expect("scenes")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    let scenes: Vec<Scene> = paths
+        .iter()
+        .map(|p| Scene::load(p).unwrap_or_else(|e| panic!("{e}")))
+        .filter(|s| s.contact.model == ModelKind::Dynamic)
+        .collect();
+    assert!(scenes.len() >= 5, "the dynamic scenes: {}", scenes.len());
+    scenes.par_iter().for_each(|s| {
+        let (run, sum) = kresling::run::simulate(s, ModelKind::Dynamic, |_, _| {}).expect("run");
+        let d = run.dynamics.as_ref().expect("dynamic record");
+        let dy = sum.dynamics.as_ref().expect("dynamic summary");
+        for (i, forces) in d.forces.iter().enumerate() {
+            for (f, id) in forces.iter().zip(&d.body_ids) {
+                assert!(
+                    f.coulomb_ratio <= 1.0 + 1e-3,
+                    "{}: sample {i}, {id}: |F_t|/(μ F_n) = {}",
+                    s.name,
+                    f.coulomb_ratio
+                );
+            }
+        }
+        assert!(
+            sum.max_penetration <= 5e-4,
+            "{}: penetration {} m",
+            s.name,
+            sum.max_penetration
+        );
+        let should_fall = s.name.contains("low-friction");
+        assert_eq!(dy.fell, should_fall, "{}: fell = {}", s.name, dy.fell);
+        if !should_fall {
+            assert!(dy.progress > 0.01, "{}: progress {} m", s.name, dy.progress);
+        }
+    });
 }

@@ -11,14 +11,18 @@
 //!    first half of `settle` the bends ramp to the full initial shape (the
 //!    wall pushes the body into place), over the second half gravity ramps
 //!    from 0 to full; then the first sample is recorded. A shape that does
-//!    not press the wall falls here already.
+//!    not press the wall falls here already (the ramp stops once the centre
+//!    of mass has dropped `fall_distance`).
 //! 2. **Cycles.** Each cycle moves the commanded lengths toward its targets
 //!    sample by sample (the same interpolation as the kinematic gait); within
 //!    a sample, rapier steps at `dt` with the targets interpolated linearly
 //!    step by step. The free end **anchors** when the wall's normal force on
 //!    its end (the end disk and its section's links:
 //!    [`PrbChain::end_bodies`]) reaches `anchor_force`: the cycle halts there
-//!    (not at first touch) and the anchored end switches. A cycle that ends
+//!    (not at first touch) and the anchored end switches. A free end that
+//!    already presses with `anchor_force` when its cycle starts (a released
+//!    end still jammed) is disarmed until its force has dropped below
+//!    `anchor_force` once. A cycle that ends
 //!    without the free end anchoring keeps the anchored end (unlike the
 //!    kinematic gait, which switches after every cycle): releasing the only
 //!    end that holds would drop the robot. So a stride can take several
@@ -31,8 +35,10 @@
 //!    cycle bends it again toward its targets.
 //! 4. **Fall.** The run ends with `fell` when the body's centre of mass has
 //!    dropped more than `fall_distance` along the pipe axis below its
-//!    highest point so far while neither end presses the wall with
-//!    `anchor_force`. A fall is an outcome, not an error.
+//!    highest point so far (an anchor that slides that far has been lost,
+//!    whether it still presses or not), or when a body comes within
+//!    [`PIPE_END_MARGIN`] of either end of the pipe. A fall is an outcome, not
+//!    an error.
 //!
 //! # What is measured
 //! Per sample and body: the wall's normal force, the friction force, the
@@ -101,6 +107,10 @@ pub enum DynamicRunError {
     #[error(transparent)]
     Clearance(#[from] PhysicsError),
 }
+
+/// How close to either end of the pipe a body may come before the run stops
+/// as a fall (m).
+pub const PIPE_END_MARGIN: f64 = 0.05;
 
 /// The loop's state between samples.
 struct State<'a> {
@@ -351,10 +361,20 @@ impl<'a> State<'a> {
         self.commanded = self.setup.initial_tendons.clone();
         self.targets = end;
         self.world.set_targets(&self.targets);
+        let start_height = self.axial(&self.world.center_of_mass());
         for i in 1..=half {
             self.world.set_gravity(&(g * (i as f64 / half as f64)));
             self.world.step();
             self.rec.steps += 1;
+            // A shape that does not hold falls already here: stop before it
+            // leaves the wall (rapier's solver does not survive a body leaving
+            // the wall mesh mid-contact).
+            if i % 10 == 0
+                && start_height - self.axial(&self.world.center_of_mass())
+                    > self.setup.fall_distance
+            {
+                break;
+            }
         }
         self.world.set_gravity(&g);
     }
@@ -370,6 +390,20 @@ impl<'a> State<'a> {
             Some(pipe) => pipe.axial_coordinate(p),
             None => (p - self.setup.height_origin).dot(&self.setup.height_axis),
         }
+    }
+
+    /// A body within [`PIPE_END_MARGIN`] of either end of a centreline
+    /// pipe: the run stops there (a body leaving the wall mesh mid-contact
+    /// breaks rapier's solver).
+    fn near_pipe_end(&self) -> bool {
+        let Some(pipe) = self.setup.pipe else {
+            return false;
+        };
+        let len = pipe.centreline.length();
+        self.caps.iter().any(|c| {
+            let (a, b) = (pipe.axial_coordinate(&c.a), pipe.axial_coordinate(&c.b));
+            a.min(b) < PIPE_END_MARGIN || a.max(b) > len - PIPE_END_MARGIN
+        })
     }
 
     /// Axial coordinate of an end disk's centre.
@@ -503,9 +537,8 @@ impl<'a> State<'a> {
         self.run.evaluations += 1;
         let h = self.axial(&com);
         self.best_height = self.best_height.max(h);
-        let anchored = self.end_force(End::Bottom) >= self.setup.anchor_force
-            || self.end_force(End::Top) >= self.setup.anchor_force;
-        if !anchored && self.best_height - h > self.setup.fall_distance {
+        // An anchor that slides this far has been lost, pressing or not.
+        if self.best_height - h > self.setup.fall_distance || self.near_pipe_end() {
             self.rec.fell = true;
             self.rec.fall_sample = Some(index);
         }
@@ -517,6 +550,11 @@ impl<'a> State<'a> {
         let from = self.commanded.clone();
         let free = self.anchored.other();
         let mut u = Vec::with_capacity(from.len());
+        // A free end that already presses with `anchor_force` when the cycle
+        // starts (a released end still jammed) is disarmed until its force
+        // has dropped below `anchor_force` once: otherwise its left-over
+        // force would count as a new anchor (the kinematic models' rearm rule).
+        let mut armed = self.end_force(free) < self.setup.anchor_force;
         for a in self.setup.gait.params(samples) {
             self.setup.gait.lengths(&from, target, a, &mut u);
             self.param = a;
@@ -526,7 +564,8 @@ impl<'a> State<'a> {
                 self.world.forces(&mut self.forces);
                 self.end_force(free)
             };
-            let halt = force_free >= self.setup.anchor_force;
+            let halt = armed && force_free >= self.setup.anchor_force;
+            armed |= force_free < self.setup.anchor_force;
             self.record_sample(halt);
             if self.rec.fell {
                 return false;

@@ -76,7 +76,8 @@ pub struct DynamicSummary {
     pub fell: bool,
     /// Sample at which the fall was detected.
     pub fall_sample: Option<usize>,
-    /// Largest wall normal force on any body at any sample (N).
+    /// Largest wall normal force on any one rapier body at any sample (N;
+    /// the per-end sums are in `forces.csv`).
     pub max_normal_force: f64,
     /// Σ over anchored phases of |the anchored disk's displacement along
     /// the pipe axis| (m).
@@ -90,7 +91,7 @@ pub struct DynamicSummary {
     /// The same gait's progress with the kinematic model (m).
     pub kinematic_progress: f64,
     /// `progress / kinematic_progress` (`null` when the kinematic gait
-    /// does not advance).
+    /// advances less than 1 mm).
     pub efficiency: Option<f64>,
     /// Largest |friction| / (μ · normal) of any contact point (≤ 1: Coulomb).
     pub max_coulomb_ratio: f64,
@@ -101,6 +102,10 @@ pub struct DynamicSummary {
     /// Rapier steps taken (the settle included).
     pub rapier_steps: usize,
 }
+
+/// Kinematic progress (m) below which the efficiency is not defined (a gait
+/// whose every cycle halts at first touch in the kinematic model).
+pub const MIN_KINEMATIC_PROGRESS: f64 = 1e-3;
 
 /// The dynamic part of a summary.
 pub fn dynamic_summary(
@@ -130,7 +135,8 @@ pub fn dynamic_summary(
         anchored_phases: d.phases.len(),
         progress,
         kinematic_progress,
-        efficiency: (kinematic_progress > 0.0).then(|| progress / kinematic_progress),
+        efficiency: (kinematic_progress > MIN_KINEMATIC_PROGRESS)
+            .then(|| progress / kinematic_progress),
         max_coulomb_ratio,
         mass: d.mass,
         friction: scene.contact.dynamic.friction,

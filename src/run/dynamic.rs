@@ -3,10 +3,11 @@
 //! of the same gait that its efficiency is measured against.
 
 use crate::config::scene::Scene;
-use crate::contact::ModelKind;
 use crate::contact::dynamic::DynamicOptions;
 use crate::geometry::pipe;
+use crate::kinematics::{self, Tendons};
 use crate::locomotion::dynamic::{self, DynamicSetup};
+use crate::locomotion::gait::End;
 use crate::locomotion::sim::Run;
 
 use super::RunError;
@@ -52,7 +53,22 @@ pub fn simulate(scene: &Scene, progress: impl FnMut(usize, usize)) -> Result<Run
         height_origin: origin,
         height_axis: axis,
     };
-    Ok(dynamic::simulate(&setup, progress)?)
+    // rapier's solver has panicked on its own bookkeeping (a stale contact
+    // reference) when a body slid out of the end of the wall mesh; the loop
+    // stops before that, and any panic left becomes an error of this run
+    // rather than an abort of the program (or of a whole sweep).
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        dynamic::simulate(&setup, progress)
+    }))
+    .map_err(|e| {
+        let msg = e
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| e.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        RunError::Engine(format!("rapier panicked: {msg}"))
+    })??;
+    Ok(run)
 }
 
 /// Progress of the bottom disk along the pipe's centreline from the first
@@ -74,17 +90,28 @@ pub fn progress(scene: &Scene, run: &Run) -> f64 {
     at(&last.bottom) - at(&first.bottom)
 }
 
-/// The progress of the same gait with a kinematic model (analytic with a
-/// centreline, physics for a mesh pipe): what the dynamic run's efficiency
-/// is measured against.
-pub fn kinematic_progress(scene: &Scene) -> Result<f64, RunError> {
-    let mut sc = scene.clone();
-    let kind = match sc.pipe.as_ref().map(|p| p.geometry.is_some()) {
-        Some(false) => ModelKind::Physics,
-        _ => ModelKind::Analytic,
+/// The progress of the same gait on an ideal kinematic inchworm: what the
+/// dynamic run's efficiency is measured against.
+///
+/// The reference replays the dynamic run's own commanded tendon lengths and
+/// its own switch schedule on a body that never slips and stays on the
+/// pipe's axis: with the chord `c = |p_top − p_bottom|` of the PCC shape
+/// (the truth model's forward kinematics), the bottom disk advances by
+/// `−Δc` over every step in which the top is anchored and stands still
+/// while the bottom is anchored, so its progress is `Σ_top anchored −Δc`.
+/// (The kinematic contact models cannot serve as the reference here: they
+/// have no compliance, so a gait that wedges its end sections in a snug pipe
+/// halts them at the first sample of every cycle.)
+pub fn kinematic_progress(scene: &Scene, run: &Run) -> Result<f64, RunError> {
+    let sections = &scene.truth_model().sections;
+    let chord = |t: &[Tendons]| -> Result<f64, RunError> {
+        Ok(kinematics::tip(sections, t)?.translation.vector.norm())
     };
-    sc.contact.model = kind;
-    let mut cm = super::contact_model(&sc, kind)?;
-    let run = crate::locomotion::sim::simulate(&super::setup(&sc), cm.as_mut(), |_, _| {})?;
-    Ok(progress(&sc, &run))
+    let mut sum = 0.0;
+    for w in run.samples.windows(2) {
+        if w[1].anchored == End::Top {
+            sum -= chord(&w[1].tendons)? - chord(&w[0].tendons)?;
+        }
+    }
+    Ok(sum)
 }

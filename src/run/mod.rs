@@ -34,6 +34,12 @@ pub enum RunError {
     /// The dynamic model failed.
     #[error(transparent)]
     Dynamic(#[from] crate::locomotion::dynamic::DynamicRunError),
+    /// Forward kinematics failed (tendon lengths outside the model's range).
+    #[error(transparent)]
+    Kinematics(#[from] crate::kinematics::KinematicsError),
+    /// The physics engine failed inside a step.
+    #[error("dynamic contact: {0}")]
+    Engine(String),
     /// The dynamic model has no configuration-only contact evaluation.
     #[error("the dynamic contact model runs its own loop, not a kinematic contact evaluation")]
     NotKinematic,
@@ -93,7 +99,7 @@ pub fn simulate(
     let wall = t0.elapsed().as_secs_f64();
     let mut summary = summary::summarise(scene, &setup(scene), kind, &run, wall);
     if let Some(d) = &run.dynamics {
-        let kin = dynamic::kinematic_progress(scene)?;
+        let kin = dynamic::kinematic_progress(scene, &run)?;
         summary.dynamics = Some(summary::dynamic_summary(
             scene,
             d,

@@ -260,14 +260,13 @@ impl DynamicWorld {
             // Spheres are capsules of zero length: the wall dispatcher's
             // exact kernels handle capsules.
             let end = Vector::new(0.0, 0.0, l.length);
-            let mut shapes = vec![ColliderBuilder::capsule_from_endpoints(
+            let shapes = vec![ColliderBuilder::capsule_from_endpoints(
                 Vector::ZERO,
                 end,
                 l.radius,
             )];
-            if l.top_sphere && l.length > 0.0 {
-                shapes.push(ColliderBuilder::capsule_from_endpoints(end, end, l.radius));
-            }
+            // The top disk's sphere is the capsule's own far cap (same
+            // radius): a second collider there would count its contact twice.
             let colliders = shapes
                 .into_iter()
                 .map(|b| {
