@@ -449,3 +449,64 @@ fn shipped_dynamic_scenes_obey_coulomb_and_do_what_they_say() {
         }
     });
 }
+
+/// climb-straight-dynamic at friction `mu`, `repeat` strides.
+fn straight_dynamic(mu: f64, repeat: i64) -> kresling::config::scene::Scene {
+    let path = Path::new("scenes/climb-straight-dynamic.toml");
+    let text = std::fs::read_to_string(path).expect("scene");
+    let mut t: toml::Table = text.parse().expect("toml");
+    let c = t["contact"].as_table_mut().expect("[contact]");
+    c.insert("friction".into(), toml::Value::Float(mu));
+    let g = t["gait"].as_table_mut().expect("[gait]");
+    g.insert("repeat".into(), toml::Value::Integer(repeat));
+    kresling::config::scene::Scene::from_table(path, &t).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The quasi-static friction a run needed: at every sample the wall's
+/// friction must carry the weight along the axis, `μ ΣN ≥ m g·a`, so
+/// `μ_qs = max over samples of m |g·a| / ΣN` (ΣN over every body).
+fn quasi_static_mu(
+    scene: &kresling::config::scene::Scene,
+    run: &kresling::locomotion::sim::Run,
+) -> f64 {
+    let d = run.dynamics.as_ref().expect("dynamic record");
+    let (_, axis) = scene.height_frame();
+    let w = d.mass * scene.world.gravity.dot(&axis).abs();
+    d.forces
+        .iter()
+        .map(|f| w / f.iter().map(|b| b.normal).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// Issue 15's threshold check: below a friction μ* climb-straight-dynamic
+/// falls. μ* (bisected on one stride) must agree within 15 % with the
+/// quasi-static estimate from the normal forces measured near it.
+#[test]
+fn friction_threshold_agrees_with_the_quasi_static_estimate() {
+    use kresling::contact::ModelKind;
+    let falls = |mu: f64| {
+        let s = straight_dynamic(mu, 1);
+        let (run, _) = kresling::run::simulate(&s, ModelKind::Dynamic, |_, _| {}).expect("run");
+        run.dynamics.expect("dynamic").fell
+    };
+    let (mut lo, mut hi) = (0.02, 0.5);
+    assert!(falls(lo), "falls at μ = {lo}");
+    assert!(!falls(hi), "holds at μ = {hi}");
+    while hi - lo > 0.005 {
+        let mid = 0.5 * (lo + hi);
+        if falls(mid) { lo = mid } else { hi = mid }
+    }
+    let mu_star = hi;
+    for mu_ref in [1.5 * mu_star, 0.5] {
+        let s = straight_dynamic(mu_ref, 1);
+        let (run, _) = kresling::run::simulate(&s, ModelKind::Dynamic, |_, _| {}).expect("run");
+        let qs = quasi_static_mu(&s, &run);
+        eprintln!(
+            "threshold: μ* = {mu_star:.4}; quasi-static from the forces at μ = {mu_ref:.3}: {qs:.4}"
+        );
+        assert!(
+            (qs - mu_star).abs() <= 0.15 * mu_star,
+            "μ* = {mu_star}, quasi-static {qs} (forces at μ = {mu_ref})"
+        );
+    }
+}

@@ -18,7 +18,7 @@
 //! axial_stiffness   = 15.0     # EA (N)
 //! torsional_stiffness = 1.54e-3  # GJ (N·m²), default EI/(1 + ν), ν = 0.3
 //! damping_ratio     = 0.3      # of the first bending mode
-//! tendon_force_limit = 5.0     # N, caps the joint springs (default: none)
+//! tendon_force_limit = 5.0     # N (default: none); parsed and validated, NOT yet applied by the dynamic model
 //! dynamic_links     = 4        # rapier link bodies of the arc in the dynamic model
 //! ```
 //!
@@ -98,7 +98,8 @@ pub struct SectionDynamics {
     /// Damping ratio of the first bending mode (dimensionless; stiffness-
     /// proportional damping of every joint).
     pub damping_ratio: f64,
-    /// Largest tendon force (N); caps the joint springs. `None`: no cap.
+    /// Largest tendon force (N). Parsed and validated, not yet applied by
+    /// the dynamic model (its joint springs are uncapped). `None`: no cap.
     pub tendon_force_limit: Option<f64>,
     /// Rapier link bodies of the arc in the dynamic model.
     pub links: usize,

@@ -238,6 +238,7 @@ pub fn simulate(
         progress(ci + 1, total);
     }
     st.close_phase();
+    st.rec.stage_times = st.world.stage_times();
     let mut run = st.run;
     run.dynamics = Some(st.rec);
     Ok(run)
@@ -322,6 +323,7 @@ impl<'a> State<'a> {
                 fell: false,
                 fall_sample: None,
                 steps: 0,
+                stage_times: Default::default(),
                 mass,
             },
             prev_contact: Vec::new(),

@@ -133,8 +133,7 @@ pub struct DynamicRecord {
     pub lengths: Vec<f64>,
     /// Capsule radius of every rapier body (m).
     pub radii: Vec<f64>,
-    /// Body ids of the rapier bodies (chain order; the top sphere belongs to
-    /// the last rigid link's body).
+    /// Body ids of the rapier bodies (chain order).
     pub body_ids: Vec<String>,
     /// Centre of mass at every sample (world, m).
     pub com: Vec<Point3<f64>>,
@@ -148,6 +147,30 @@ pub struct DynamicRecord {
     pub steps: usize,
     /// Mass of the robot and payload (kg).
     pub mass: f64,
+    /// Wall-clock time inside rapier's steps, by stage (not a result: it
+    /// goes to `timing.json`, and two records compare equal whatever it is).
+    pub stage_times: StageTimes,
+}
+
+/// Wall-clock time rapier spent in its steps (s), from its own counters
+/// (`PhysicsPipeline::counters`, enabled by the dynamic world).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct StageTimes {
+    /// Whole steps.
+    pub step_s: f64,
+    /// Collision detection (broad and narrow phase: our wall dispatcher).
+    pub collision_s: f64,
+    /// The constraint solver (multibody dynamics, contacts, joints).
+    pub solver_s: f64,
+    /// Steps counted.
+    pub steps: usize,
+}
+
+impl PartialEq for StageTimes {
+    /// Always equal: wall-clock times differ between identical runs.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// One anchored phase: from a switch (or the start) to the next.

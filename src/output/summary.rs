@@ -88,7 +88,9 @@ pub struct DynamicSummary {
     pub anchored_phases: usize,
     /// Bottom disk's progress along the centreline (m).
     pub progress: f64,
-    /// The same gait's progress with the kinematic model (m).
+    /// The progress of an ideal, non-slipping inchworm replaying the run's
+    /// tendon lengths and switch schedule (m;
+    /// [`crate::run::dynamic::kinematic_progress`]).
     pub kinematic_progress: f64,
     /// `progress / kinematic_progress` (`null` when the kinematic gait
     /// advances less than 1 mm).
@@ -103,8 +105,8 @@ pub struct DynamicSummary {
     pub rapier_steps: usize,
 }
 
-/// Kinematic progress (m) below which the efficiency is not defined (a gait
-/// whose every cycle halts at first touch in the kinematic model).
+/// Ideal progress (m) below which the efficiency is not defined (a run that
+/// fell before its first stride).
 pub const MIN_KINEMATIC_PROGRESS: f64 = 1e-3;
 
 /// The dynamic part of a summary.

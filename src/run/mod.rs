@@ -120,7 +120,9 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
 
 /// Write `trajectory.csv`, `events.csv`, `clearance.csv`, `summary.json`
 /// (all reproducible byte for byte) and `timing.json` (the wall-clock
-/// time, `{"wall_time_s": …}`) into `dir`.
+/// time, `{"wall_time_s": …}`, and for the dynamic model rapier's time by
+/// stage, `"rapier": {"step_s", "collision_s", "solver_s", "steps"}`) into
+/// `dir`.
 pub fn write_outputs(
     dir: &Path,
     scene: &Scene,
@@ -148,7 +150,10 @@ pub fn write_outputs(
     }
     let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    let timing = serde_json::json!({ "wall_time_s": summary.wall_time_s });
+    let mut timing = serde_json::json!({ "wall_time_s": summary.wall_time_s });
+    if let Some(d) = &run.dynamics {
+        timing["rapier"] = serde_json::to_value(d.stage_times).expect("times serialise");
+    }
     let json = serde_json::to_string_pretty(&timing).expect("timing serialises");
     write(&dir.join("timing.json"), format!("{json}\n").as_bytes())
 }

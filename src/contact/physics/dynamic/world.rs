@@ -161,6 +161,7 @@ pub struct DynamicWorld {
     joints: Vec<MultibodyJointHandle>,
     wall: ColliderHandle,
     opts: DynamicOptions,
+    times: StageTimes,
 }
 
 impl std::fmt::Debug for DynamicWorld {
@@ -171,6 +172,8 @@ impl std::fmt::Debug for DynamicWorld {
             .finish()
     }
 }
+
+use crate::locomotion::record::StageTimes;
 
 use super::super::convert::{pose_from_glam as pose_from, pose_to_glam as pose_to};
 use super::super::convert::{vec_from_glam as v_from, vec_to_glam as v_to};
@@ -306,7 +309,9 @@ impl DynamicWorld {
             joints,
             wall: wall_handle,
             opts: *opts,
+            times: StageTimes::default(),
         };
+        me.world.physics_pipeline.counters.enable();
         me.set_springs_and_damping(targets);
         me.place(targets);
         Ok(me)
@@ -413,6 +418,16 @@ impl DynamicWorld {
     /// Advance one step of `dt`.
     pub fn step(&mut self) {
         self.world.step();
+        let c = &self.world.physics_pipeline.counters;
+        self.times.step_s += c.step_time().as_secs_f64();
+        self.times.collision_s += c.stages.collision_detection_time.time().as_secs_f64();
+        self.times.solver_s += c.stages.solver_time.time().as_secs_f64();
+        self.times.steps += 1;
+    }
+
+    /// Wall-clock time of the steps so far, by rapier stage.
+    pub fn stage_times(&self) -> StageTimes {
+        self.times
     }
 
     /// Set the gravity (m/s²).
