@@ -275,6 +275,12 @@ pub fn scatter(
     save_png(path, rgb)
 }
 
+/// Whether the finite values take more than one value.
+fn varies(values: &[f64]) -> bool {
+    let mut it = values.iter().filter(|v| v.is_finite());
+    it.next().is_some_and(|first| it.any(|v| v != first))
+}
+
 /// Whether a metric gets a histogram.
 fn histogrammed(name: &str) -> bool {
     matches!(name, "final_bottom_height" | "final_top_height" | "climbed") || name.contains("rmse")
@@ -295,7 +301,9 @@ pub fn draw(dir: &Path, plan: &Plan, data: &Loaded) -> Result<Vec<PathBuf>, Swee
     let mut out = Vec::new();
     let n_ok = data.ok.iter().filter(|o| **o).count();
     for c in data.metrics.iter().filter(|c| !c.boolean) {
-        if !c.values.iter().any(|v| v.is_finite()) {
+        // Plot what varies: a metric with one value over every run (the
+        // gait's `cycles`, `samples`, …) says nothing against the varied field.
+        if !varies(&c.values) {
             continue;
         }
         if histogrammed(&c.name) {
@@ -319,4 +327,48 @@ pub fn draw(dir: &Path, plan: &Plan, data: &Loaded) -> Result<Vec<PathBuf>, Swee
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_metrics_get_no_plots() {
+        assert!(!varies(&[3.0, 3.0, f64::NAN, 3.0]));
+        assert!(!varies(&[f64::NAN]));
+        assert!(varies(&[3.0, f64::NAN, 4.0]));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sweep.csv");
+        std::fs::write(
+            &p,
+            "run,seed,pipe.radius,climbed,cycles,status,error\n\
+             0,1,0.02,0.1,12,ok,\n\
+             1,1,0.03,0.2,12,ok,\n",
+        )
+        .unwrap();
+        let plan = Plan {
+            scene: "s".into(),
+            scene_file: "s.toml".into(),
+            inputs_hash: String::new(),
+            contact: "analytic".into(),
+            seeds: crate::sweep::Seeds { first: 1, count: 1 },
+            vary: vec![crate::sweep::Vary {
+                field: "pipe.radius".into(),
+                values: vec![0.02, 0.03],
+                integer: false,
+            }],
+        };
+        let data = super::super::stats::load(&p, &plan).unwrap();
+        let files = draw(dir.path(), &plan, &data).unwrap();
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            names.iter().any(|n| n.starts_with("climbed-vs-")),
+            "{names:?}"
+        );
+        assert!(!names.iter().any(|n| n.contains("cycles")), "{names:?}");
+    }
 }

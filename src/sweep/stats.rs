@@ -363,6 +363,11 @@ fn rates_of(data: &Loaded, rows: &[usize], rules: &[(String, Rule)]) -> BTreeMap
         let Some(col) = data.metric(metric) else {
             continue;
         };
+        // A metric that none of these runs has (an estimator without NEES,
+        // say) has no success rate: leave it out rather than report 0 %.
+        if !rows.iter().any(|r| col.values[*r].is_finite()) {
+            continue;
+        }
         let s = rows.iter().filter(|r| test(col.values[**r])).count() as u64;
         out.insert(name.clone(), rate(s, rule.clone()));
     }
@@ -508,5 +513,43 @@ mod tests {
         assert_eq!(st.variants.len(), 2);
         assert_eq!(st.variants[0].runs.failed, 1);
         assert_eq!(st.variants[1].metrics["climbed"].n, 2);
+    }
+
+    #[test]
+    fn a_metric_no_run_has_gets_no_success_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sweep.csv");
+        std::fs::write(
+            &p,
+            "run,seed,pipe.radius,climbed,estimators.model_only.nees_in_bounds,estimators.ekf.nees_in_bounds,status,error\n\
+             0,1,0.02,0.1,,0.95,ok,\n\
+             1,1,0.03,0.2,,0.5,ok,\n",
+        )
+        .unwrap();
+        let plan = Plan {
+            scene: "s".into(),
+            scene_file: "s.toml".into(),
+            inputs_hash: String::new(),
+            contact: "analytic".into(),
+            seeds: crate::sweep::Seeds { first: 1, count: 1 },
+            vary: vec![crate::sweep::Vary {
+                field: "pipe.radius".into(),
+                values: vec![0.02, 0.03],
+                integer: false,
+            }],
+        };
+        let data = load(&p, &plan).unwrap();
+        let st = compute(&plan, None, &data);
+        assert!(
+            !st.rates.contains_key("estimators.model_only.nees_ok"),
+            "{:?}",
+            st.rates.keys().collect::<Vec<_>>()
+        );
+        assert_eq!(st.rates["estimators.ekf.nees_ok"].successes, 1);
+        assert!(
+            !st.variants[0]
+                .rates
+                .contains_key("estimators.model_only.nees_ok")
+        );
     }
 }
