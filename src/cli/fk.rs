@@ -10,6 +10,8 @@ use kresling::kinematics::{self, ChainPose, Jacobian, Tendons};
 use nalgebra::Isometry3;
 use serde_json::{Value, json};
 
+use kresling::config::limits::{MAX_BACKBONE_POINTS, thousands};
+
 use super::BadInput;
 
 #[derive(Debug, Args)]
@@ -19,10 +21,16 @@ pub struct FkArgs {
     model: PathBuf,
     /// Tendon lengths of one section in metres, "L1,L2,L3"; give one
     /// --tendons per section, bottom section first.
-    #[arg(long = "tendons", value_name = "L1,L2,L3", required = true)]
+    #[arg(
+        long = "tendons",
+        value_name = "L1,L2,L3",
+        required = true,
+        allow_hyphen_values = true
+    )]
     tendons: Vec<String>,
-    /// Also output K backbone points per section (world frame), K ≥ 2.
-    #[arg(long, value_name = "K")]
+    /// Also output K backbone points per section (world frame), K ≥ 2
+    /// (at most 100,000 points in all).
+    #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = super::whole_usize)]
     samples: Option<usize>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -79,46 +87,60 @@ pub fn run(a: FkArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The `--tendons` groups, one per section, after the flag checks: the
-/// group count, `--samples` and (without `--allow-out-of-range`) the
-/// model's tendon ranges.
+/// The `--tendons` groups, one per section, after the flag checks: every
+/// group's numbers, the group count, `--samples` (at least 2, and within
+/// [`MAX_BACKBONE_POINTS`] in all) and (without `--allow-out-of-range`) the
+/// model's tendon ranges. Every problem is reported at once.
 fn checked_tendons(a: &FkArgs, model: &RobotModel) -> anyhow::Result<Vec<Tendons>> {
-    let tendons: Vec<Tendons> = a
-        .tendons
-        .iter()
-        .enumerate()
-        .map(|(i, s)| parse_group(i, s))
-        .collect::<Result<_, _>>()?;
-    if tendons.len() != model.sections.len() {
-        return Err(BadInput(format!(
-            "model {} has {} section(s), so it needs {} --tendons group(s) (one per section, bottom first); got {}",
-            a.model.display(),
-            model.sections.len(),
-            model.sections.len(),
-            tendons.len()
-        ))
-        .into());
-    }
-    if let Some(k) = a.samples
-        && k < 2
-    {
-        return Err(BadInput(format!(
-            "--samples {k}: need at least 2 backbone points per section"
-        ))
-        .into());
-    }
-    if !a.allow_out_of_range {
-        let probs = model.range_problems(&tendons);
-        if !probs.is_empty() {
-            return Err(BadInput(format!(
-                "{} (model {}); pass --allow-out-of-range to compute anyway",
-                probs.join("; "),
-                a.model.display()
-            ))
-            .into());
+    let mut probs: Vec<String> = Vec::new();
+    let mut tendons: Vec<Tendons> = Vec::new();
+    for (i, s) in a.tendons.iter().enumerate() {
+        match parse_group(i, s) {
+            Ok(t) => tendons.push(t),
+            Err(BadInput(m)) => probs.push(m),
         }
     }
-    Ok(tendons)
+    let sections = model.sections.len();
+    if a.tendons.len() != sections {
+        probs.push(format!(
+            "model {} has {sections} section(s), so it needs {sections} --tendons group(s) (one per section, bottom first); got {}",
+            a.model.display(),
+            a.tendons.len()
+        ));
+    }
+    if let Some(k) = a.samples {
+        if k < 2 {
+            probs.push(format!(
+                "--samples {k}: need at least 2 backbone points per section"
+            ));
+        } else if k as u128 * sections as u128 > MAX_BACKBONE_POINTS as u128 {
+            probs.push(format!(
+                "--samples {k}: {k} points per section × {sections} section(s) = {} backbone points, over the limit of {} (at most {} per section for this model)",
+                thousands(k as u128 * sections as u128),
+                thousands(MAX_BACKBONE_POINTS as u128),
+                thousands((MAX_BACKBONE_POINTS / sections.max(1)) as u128)
+            ));
+        }
+    }
+    if probs.is_empty() && !a.allow_out_of_range {
+        let range = model.range_problems(&tendons);
+        if !range.is_empty() {
+            probs.push(format!(
+                "{} (model {}); pass --allow-out-of-range to compute anyway",
+                range.join("; "),
+                a.model.display()
+            ));
+        }
+    }
+    match probs.len() {
+        0 => Ok(tendons),
+        1 => Err(BadInput(probs.remove(0)).into()),
+        n => Err(BadInput(format!(
+            "{n} problems with the flags:\n  {}",
+            probs.join("\n  ")
+        ))
+        .into()),
+    }
 }
 
 /// The tip Jacobian at the base frame (6 × 3N).
@@ -161,7 +183,7 @@ fn print_json(
         "tip": tip_json,
     });
     if let Some(k) = a.samples {
-        let pts: Vec<[f64; 3]> = chain.backbone(k).iter().map(|p| [p.x, p.y, p.z]).collect();
+        let pts: Vec<[f64; 3]> = chain.backbone_points(k).map(|p| [p.x, p.y, p.z]).collect();
         out["backbone"] = json!(pts);
     }
     if a.jacobian {
@@ -210,7 +232,7 @@ fn print_table(
     print_tip(&chain.tip());
     if let Some(k) = a.samples {
         println!("backbone [m] ({k} points per section, world frame):");
-        for p in chain.backbone(k) {
+        for p in chain.backbone_points(k) {
             println!("  {:.7} {:.7} {:.7}", p.x, p.y, p.z);
         }
     }

@@ -16,6 +16,41 @@ use clap::{Parser, Subcommand};
 #[error("{0}")]
 pub struct BadInput(pub String);
 
+/// A clap value parser for a whole-number flag (`--seeds`, `--samples`, …):
+/// its message states the rule, and clap's names the flag. The flags that
+/// take one also accept a leading `-` (`allow_negative_numbers`), so that
+/// `--seeds -1` gets this message instead of clap's "unexpected argument".
+pub fn whole_u64(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("must be a whole number from 0 to {}", u64::MAX))
+}
+
+/// [`whole_u64`] for a `usize` flag.
+pub fn whole_usize(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .map_err(|_| format!("must be a whole number from 0 to {}", usize::MAX))
+}
+
+/// The message of an error and its causes, joined by ": ", leaving out a
+/// cause whose text is already in the message (an error type that prints
+/// its source, e.g. "writing F: Not a directory (os error 20)", would
+/// otherwise print the OS error twice).
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.is_empty() {
+            out = text;
+        } else if !text.is_empty() && !out.contains(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+    }
+    out
+}
+
 /// Exit code for an error: 2 for bad input, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad = e

@@ -15,7 +15,7 @@ pub struct RenderArgs {
 /// Map a render error: problems with the folder's files are bad input.
 pub fn err(e: kresling::render::RenderError) -> anyhow::Error {
     if e.is_bad_input() {
-        let msg = format!("{:#}", anyhow::Error::from(e));
+        let msg = super::message(&anyhow::Error::from(e));
         super::BadInput(msg).into()
     } else {
         e.into()

@@ -38,12 +38,12 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     contact: Option<ContactArg>,
     /// Override the scene's seed.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::whole_u64)]
     seed: Option<u64>,
     /// Run this many seeds (seed, seed + 1, …) in parallel and report the
     /// mean ± std of every estimator metric; per-sample files are the first
     /// seed's.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = super::whole_usize)]
     seeds: usize,
     /// No progress bar.
     #[arg(long)]

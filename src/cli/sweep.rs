@@ -17,24 +17,24 @@ pub struct SweepArgs {
     /// Scene file (TOML).
     scene: PathBuf,
     /// Number of seeds per variant.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::whole_u64)]
     seeds: u64,
     /// First seed (default: the scene's `seed`); the seeds are
     /// FIRST, FIRST+1, ..., FIRST+N-1.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::whole_u64)]
     first_seed: Option<u64>,
     /// Vary a scene field: FIELD=A..B[:STEPS] (STEPS values from A to B;
     /// default every whole number for an integer field, else 5) or
     /// FIELD=V1,V2,... FIELD is a dotted path into the scene, e.g.
     /// pipe.radius, truth.tendon_radius_scale, truth.link_offset[1].
     /// Repeat for a grid over several fields.
-    #[arg(long, value_name = "FIELD=A..B[:STEPS]")]
+    #[arg(long, value_name = "FIELD=A..B[:STEPS]", allow_hyphen_values = true)]
     vary: Vec<VaryArg>,
     /// Worker threads (default: the number of cores).
-    #[arg(long, short)]
+    #[arg(long, short, allow_negative_numbers = true, value_parser = super::whole_usize)]
     jobs: Option<usize>,
     /// Run only the K-th of N slices (runs with index mod N = K-1).
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     shard: Option<Shard>,
     /// Output folder (default out/<scene name>-sweep/).
     #[arg(long)]

@@ -152,19 +152,36 @@ impl Problems {
     }
 }
 
-/// A short rendering of a TOML value for messages.
+/// A number for messages, in its shortest exact form: the fewest digits
+/// that read back as the same `f64`, in exponent form when very small or
+/// large (`1e-300`, not 300 digits; `0.02625`; `5.0`).
+pub fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// A short rendering of a TOML value for messages (numbers as [`num`]).
 pub fn show(v: &toml::Value) -> String {
-    let s = match v {
-        toml::Value::String(s) => format!("{s:?}"),
-        other => other.to_string(),
-    };
-    if s.len() > 60 {
+    let s = short(v);
+    if s.chars().count() > 60 {
         format!(
             "{}…",
             &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)]
         )
     } else {
         s
+    }
+}
+
+/// [`show`] before the cut to 60 characters.
+fn short(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("{s:?}"),
+        toml::Value::Float(x) => num(*x),
+        toml::Value::Array(items) => {
+            let parts: Vec<String> = items.iter().map(short).collect();
+            format!("[{}]", parts.join(", "))
+        }
+        other => other.to_string(),
     }
 }
 
@@ -268,10 +285,10 @@ impl<'a> Table<'a> {
 
     fn check_min(&self, key: &str, x: f64, strict: bool) -> Option<f64> {
         if strict && x <= 0.0 {
-            self.problem(key, x.to_string(), "must be positive (> 0)");
+            self.problem(key, num(x), "must be positive (> 0)");
             None
         } else if !strict && x < 0.0 {
-            self.problem(key, x.to_string(), "must not be negative (≥ 0)");
+            self.problem(key, num(x), "must not be negative (≥ 0)");
             None
         } else {
             Some(x)

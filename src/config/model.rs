@@ -29,7 +29,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::input::{InputError, Problems, Table, read_toml};
+use crate::config::input::{InputError, Problems, Table, num, read_toml};
 use crate::kinematics::Tendons;
 
 /// One tendon-driven section.
@@ -222,17 +222,19 @@ impl RobotModel {
             for (i, x) in l.iter().enumerate() {
                 if !x.is_finite() {
                     out.push(format!(
-                        "section {} tendon {}: length {x} is not finite",
+                        "section {} tendon {}: length {} is not finite",
                         k + 1,
-                        i + 1
+                        i + 1,
+                        num(*x)
                     ));
                 } else if *x < sec.tendon_range[0] || *x > sec.tendon_range[1] {
                     out.push(format!(
-                        "section {} tendon {}: length {x} m is outside the allowed range [{}, {}] m",
+                        "section {} tendon {}: length {} m is outside the allowed range [{}, {}] m",
                         k + 1,
                         i + 1,
-                        sec.tendon_range[0],
-                        sec.tendon_range[1]
+                        num(*x),
+                        num(sec.tendon_range[0]),
+                        num(sec.tendon_range[1])
                     ));
                 }
             }
@@ -295,7 +297,7 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
         if lo < 0.0 {
             t.problem(
                 "tendon_range",
-                format!("[{lo}, {hi}]"),
+                format!("[{}, {}]", num(lo), num(hi)),
                 "min must not be negative (≥ 0)",
             );
             good = false;
@@ -303,7 +305,7 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
         if hi <= 0.0 {
             t.problem(
                 "tendon_range",
-                format!("[{lo}, {hi}]"),
+                format!("[{}, {}]", num(lo), num(hi)),
                 "max must be positive (> 0)",
             );
             good = false;
@@ -311,7 +313,7 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
         if lo > hi {
             t.problem(
                 "tendon_range",
-                format!("[{lo}, {hi}]"),
+                format!("[{}, {}]", num(lo), num(hi)),
                 "min must not exceed max",
             );
             good = false;
@@ -324,8 +326,12 @@ fn read_section(t: &Table<'_>) -> Option<SectionModel> {
             if *x < lo || *x > hi {
                 t.problems().push(
                     format!("{}[{i}]", t.path("rest_lengths")),
-                    x.to_string(),
-                    format!("rest length must lie inside tendon_range [{lo}, {hi}]"),
+                    num(*x),
+                    format!(
+                        "rest length must lie inside tendon_range [{}, {}]",
+                        num(lo),
+                        num(hi)
+                    ),
                 );
             }
         }
@@ -371,7 +377,7 @@ fn read_dynamics(t: &Table<'_>) -> Option<SectionDynamics> {
     {
         t.problem(
             "damping_ratio",
-            z.to_string(),
+            num(z),
             "must be at most 10 (the first bending mode damped ten times critically)",
         );
     }

@@ -19,7 +19,7 @@
 //! arrow_step = 25           # samples between orientation arrows (default: about 30 arrows)
 //! ```
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
 
 /// How 3D views are projected. Both keep one scale for every axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,8 +117,8 @@ fn f64_in(t: &Table<'_>, key: &'static str, lo: f64, hi: f64, unit: &str) -> Opt
     if v < lo || v > hi {
         t.problem(
             key,
-            v.to_string(),
-            format!("must be in [{lo}, {hi}] {unit}"),
+            num(v),
+            format!("must be in [{}, {}] {unit}", num(lo), num(hi)),
         );
         return None;
     }

@@ -71,17 +71,21 @@ impl ChainPose {
 
     /// `k ≥ 2` backbone points per section, world frame: the arc sampled at
     /// fractions `i/(k−1)`. Consecutive sections' samples are joined by the
-    /// straight rigid link.
+    /// straight rigid link. (Collects [`Self::backbone_points`].)
     pub fn backbone(&self, k: usize) -> Vec<Point3<f64>> {
+        self.backbone_points(k).collect()
+    }
+
+    /// The points of [`Self::backbone`], one at a time (nothing is
+    /// allocated, whatever `k`).
+    pub fn backbone_points(&self, k: usize) -> impl Iterator<Item = Point3<f64>> + '_ {
         let k = k.max(2);
-        let mut out = Vec::with_capacity(k * self.sections.len());
-        for s in &self.sections {
-            for i in 0..k {
+        self.sections.iter().flat_map(move |s| {
+            (0..k).map(move |i| {
                 let f = i as f64 / (k - 1) as f64;
-                out.push(s.base * s.arc.fraction(f).end_point());
-            }
-        }
-        out
+                s.base * s.arc.fraction(f).end_point()
+            })
+        })
     }
 }
 

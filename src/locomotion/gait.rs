@@ -111,20 +111,22 @@ pub struct Gait {
 }
 
 impl Gait {
-    /// Interpolation parameters `a` of a cycle's recorded samples.
-    pub fn params(&self, samples: usize) -> Vec<f64> {
-        match self.profile {
-            Profile::Exact => (1..=samples).map(|i| i as f64 / samples as f64).collect(),
-            Profile::Paper => {
-                if samples == 1 {
-                    vec![1.0]
-                } else {
-                    (0..samples)
-                        .map(|i| i as f64 / (samples - 1) as f64)
-                        .collect()
-                }
+    /// Interpolation parameters `a` of a cycle's recorded samples, one at a
+    /// time (nothing is allocated, whatever `samples`).
+    pub fn params(&self, samples: usize) -> impl Iterator<Item = f64> + use<> {
+        let (lo, den) = match self.profile {
+            Profile::Exact => (1, samples),
+            Profile::Paper => (0, samples.saturating_sub(1)),
+        };
+        let hi = lo + samples;
+        (lo..hi).map(move |i| {
+            if den == 0 {
+                // the paper's profile with one sample: its end
+                1.0
+            } else {
+                i as f64 / den as f64
             }
-        }
+        })
     }
 
     /// Tendon lengths at parameter `a` of a cycle from `from` to `to`.

@@ -333,7 +333,11 @@ pub fn read_spec(dir: &Path, t: &Table<'_>) -> Option<ImuSpec> {
         .unwrap_or(Vector3::new(0.0, 0.0, -STANDARD_GRAVITY));
     let dropout = t.opt_f64_min("dropout", false).unwrap_or(0.0);
     if dropout >= 1.0 {
-        t.problem("dropout", dropout.to_string(), "must be below 1");
+        t.problem(
+            "dropout",
+            crate::config::input::num(dropout),
+            "must be below 1",
+        );
     }
     let bottom = read_mount(t, "bottom");
     let top = read_mount(t, "top");

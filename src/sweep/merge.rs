@@ -29,7 +29,14 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, plots: bool) -> Result<MergeR
     };
     let mut plan: Option<Plan> = None;
     for d in dirs {
-        let h = stats::read_header(&d.join(files::JSON))?;
+        let path = d.join(files::JSON);
+        let h = stats::read_header(&path)?;
+        if let Some(why) = h.plan.problem() {
+            return Err(SweepError::Corrupt {
+                path,
+                why: format!("the plan is unusable: {why}"),
+            });
+        }
         match &plan {
             None => plan = Some(h.plan),
             Some(p) if !p.same_sweep(&h.plan) => {

@@ -248,11 +248,8 @@ pub fn prepare(opts: &SweepOptions) -> Result<(Plan, toml::Table), SweepError> {
         },
         vary,
     };
-    if plan.runs() > u32::MAX as u64 {
-        return Err(SweepError::BadArgs(format!(
-            "{} runs is too many for one sweep",
-            plan.runs()
-        )));
+    if let Some(why) = plan.problem() {
+        return Err(SweepError::BadArgs(why));
     }
     Ok((plan, table))
 }

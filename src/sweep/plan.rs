@@ -13,6 +13,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::spec::Vary;
+use crate::config::limits::{MAX_RUNS, thousands};
 
 /// The seeds of a sweep: `first, first + 1, …, first + count − 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -56,14 +57,54 @@ pub struct RunSpec {
 }
 
 impl Plan {
-    /// Number of variants (1 without `--vary`).
+    /// Number of variants (1 without `--vary`), saturating at `u64::MAX`
+    /// (a plan that [`Self::problem`] accepts never gets there).
     pub fn variants(&self) -> u64 {
-        self.vary.iter().map(|v| v.values.len() as u64).product()
+        self.vary
+            .iter()
+            .fold(1u64, |n, v| n.saturating_mul(v.values.len() as u64))
     }
 
-    /// Number of runs.
+    /// Number of runs, saturating at `u64::MAX` like [`Self::variants`].
     pub fn runs(&self) -> u64 {
-        self.variants() * self.seeds.count
+        self.variants().saturating_mul(self.seeds.count)
+    }
+
+    /// What makes this plan unusable, if anything: a `--vary` without
+    /// values, no seeds, or more than [`MAX_RUNS`] runs (counted without
+    /// overflow).
+    pub fn problem(&self) -> Option<String> {
+        if let Some(v) = self.vary.iter().find(|v| v.values.is_empty()) {
+            return Some(format!(
+                "--vary {}: has no values (a varied field needs at least one)",
+                v.field
+            ));
+        }
+        if self.seeds.count == 0 {
+            return Some("--seeds 0: must be at least 1".into());
+        }
+        let mut runs: u128 = self.seeds.count as u128;
+        for v in &self.vary {
+            runs = runs.saturating_mul(v.values.len() as u128);
+        }
+        (runs > MAX_RUNS as u128).then(|| {
+            let counts: Vec<String> = self
+                .vary
+                .iter()
+                .map(|v| format!("{} ({} values)", v.field, v.values.len()))
+                .collect();
+            format!(
+                "--seeds {} × --vary {}: {} runs, over the limit of {} runs per sweep",
+                self.seeds.count,
+                if counts.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    counts.join(" × ")
+                },
+                thousands(runs),
+                thousands(MAX_RUNS as u128)
+            )
+        })
     }
 
     /// The values of variant `v`.

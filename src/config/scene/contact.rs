@@ -1,7 +1,7 @@
 //! The `[contact]` section: the contact model, the halting rule and the wall mesh options
 //! (defaults when absent), and the check that a mesh pipe gets the physics model.
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
 use crate::contact::ModelKind;
 use crate::locomotion::gait::Bodies;
 use crate::locomotion::sim::Rule;
@@ -61,9 +61,10 @@ fn read_contact_table(c: &Table<'_>) -> ContactSpec {
     if model_kind == ModelKind::Physics && rearm >= prediction_distance {
         c.problem(
             "rearm",
-            rearm.to_string(),
+            num(rearm),
             format!(
-                "must be below prediction_distance ({prediction_distance} m): rapier reports clearances only within it"
+                "must be below prediction_distance ({} m): rapier reports clearances only within it",
+                num(prediction_distance)
             ),
         );
     }
@@ -98,7 +99,7 @@ fn read_dynamic(c: &Table<'_>) -> DynamicSpec {
     let d = DynamicSpec::default();
     let friction = or_default(c, "friction", d.friction, false);
     if friction > 10.0 {
-        c.problem("friction", friction.to_string(), "must be at most 10");
+        c.problem("friction", num(friction), "must be at most 10");
     }
     let dt = or_default(c, "dt", d.dt, true);
     let substeps = match c.opt_usize("substeps") {
@@ -118,8 +119,8 @@ fn read_dynamic(c: &Table<'_>) -> DynamicSpec {
     if release_force >= anchor_force {
         c.problem(
             "release_force",
-            release_force.to_string(),
-            format!("must be below anchor_force ({anchor_force} N)"),
+            num(release_force),
+            format!("must be below anchor_force ({} N)", num(anchor_force)),
         );
     }
     let release_samples = c.opt_usize("release_samples").unwrap_or(d.release_samples);

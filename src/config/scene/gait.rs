@@ -1,7 +1,8 @@
 //! The `[gait]` section (profile, sampling, steering, `[[gait.cycles]]`) and the tendon lists
 //! it shares with `[initial]`.
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
+use crate::config::limits::{MAX_SAMPLES, thousands};
 use crate::config::model::RobotModel;
 use crate::kinematics::Tendons;
 use crate::locomotion::gait::{Cycle, Gait, Profile};
@@ -45,16 +46,74 @@ fn read_gait_table(g: &Table<'_>, model: Option<&RobotModel>) -> Option<Gait> {
         }
     }
     g.finish();
+    if !ok || cycles.is_empty() || spc.is_none() {
+        return None;
+    }
+    // The budget first, then the copies: `repeat` may be anything. Every
+    // cycle has at least one sample, so within the budget the copies hold
+    // at most MAX_SAMPLES cycles.
+    if !within_sample_budget(g, &cycles, &list, spc, repeat) {
+        return None;
+    }
     let base = cycles.clone();
     for _ in 1..repeat {
         cycles.extend(base.iter().cloned());
     }
-    (ok && !cycles.is_empty() && spc.is_some()).then_some(Gait {
+    Some(Gait {
         profile,
         sample_period: dt?,
         cycles,
         steer,
     })
+}
+
+/// Samples a run of this gait records: the initial state plus `repeat`
+/// passes over the cycle list (saturating, so that any `repeat` counts).
+pub(super) fn recorded_samples(cycles: &[Cycle], repeat: usize) -> u128 {
+    let pass: u128 = cycles.iter().map(|c| c.samples as u128).sum();
+    1u128.saturating_add(pass.saturating_mul(repeat as u128))
+}
+
+/// Whether the gait records at most [`MAX_SAMPLES`] samples; if not, a
+/// problem at the field that makes it too long: `gait.repeat` when one pass
+/// fits, else the largest cycle's `samples` (or `samples_per_cycle`, which
+/// it defaults to).
+fn within_sample_budget(
+    g: &Table<'_>,
+    cycles: &[Cycle],
+    tables: &[Table<'_>],
+    spc: Option<usize>,
+    repeat: usize,
+) -> bool {
+    let total = recorded_samples(cycles, repeat);
+    if total <= MAX_SAMPLES as u128 {
+        return true;
+    }
+    let pass = recorded_samples(cycles, 1) - 1;
+    let rule = format!(
+        "the run would record {} samples (1 + repeat {repeat} × {} per pass of gait.cycles), over the limit of {} samples per run",
+        thousands(total),
+        thousands(pass),
+        thousands(MAX_SAMPLES as u128)
+    );
+    if repeat > 1 && pass < MAX_SAMPLES as u128 {
+        g.problem("repeat", repeat.to_string(), rule);
+        return false;
+    }
+    let (i, big) = cycles
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, c)| c.samples)
+        .expect("at least one cycle");
+    match tables.get(i).filter(|c| c.has("samples")) {
+        Some(c) => c.problem("samples", big.samples.to_string(), rule),
+        None => g.problem(
+            "samples_per_cycle",
+            spc.unwrap_or(big.samples).to_string(),
+            rule,
+        ),
+    }
+    false
 }
 
 /// One `[[gait.cycles]]` table: its target tendons and sample count (default
@@ -125,13 +184,13 @@ pub(super) fn read_tendon_list(
                 if *x < sec.tendon_range[0] || *x > sec.tendon_range[1] {
                     t.problems().push(
                         format!("{}[{k}][{i}]", t.path(key)),
-                        x.to_string(),
+                        num(*x),
                         format!(
                             "section {} tendon {} is outside the robot's tendon_range [{}, {}] m",
                             k + 1,
                             i + 1,
-                            sec.tendon_range[0],
-                            sec.tendon_range[1]
+                            num(sec.tendon_range[0]),
+                            num(sec.tendon_range[1])
                         ),
                     );
                     ok = false;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
 use crate::config::model::RobotModel;
 use crate::contact::analytic::AnalyticContact;
 use crate::estimation::config as estconfig;
@@ -197,11 +197,11 @@ fn check_fit(
     if m.max_body_radius() >= p.radius {
         t.problem(
             "pipe.radius",
-            p.radius.to_string(),
+            num(p.radius),
             format!(
                 "the robot's body radius {} m does not fit a pipe of inner radius {} m",
-                m.max_body_radius(),
-                p.radius
+                num(m.max_body_radius()),
+                num(p.radius)
             ),
         );
     } else if let Some(geom) = &p.geometry {
@@ -257,8 +257,11 @@ fn check_dynamic(t: &Table<'_>, contact: &ContactSpec, gait: Option<&Gait>) {
     if contact.dynamic.dt > g.sample_period {
         t.problem(
             "contact.dt",
-            contact.dynamic.dt.to_string(),
-            format!("must not exceed gait.sample_period ({} s)", g.sample_period),
+            num(contact.dynamic.dt),
+            format!(
+                "must not exceed gait.sample_period ({} s)",
+                num(g.sample_period)
+            ),
         );
     }
 }

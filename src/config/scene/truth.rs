@@ -1,7 +1,7 @@
 //! The `[truth]` section: how the real robot differs from its nominal model (per-section
 //! scales and offsets, actuator noise and walk).
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
 use crate::config::model::RobotModel;
 
 use super::TruthSpec;
@@ -63,7 +63,7 @@ pub(super) fn read_truth(t: &Table<'_>, model: Option<&RobotModel>) -> Option<Tr
         if s.tendon_radius.is_nan() || s.tendon_radius <= 0.0 {
             t.problem(
                 "tendon_radius_scale",
-                kr[k].to_string(),
+                num(kr[k]),
                 format!(
                     "section {}: the true tendon radius must stay positive",
                     k + 1
@@ -74,7 +74,7 @@ pub(super) fn read_truth(t: &Table<'_>, model: Option<&RobotModel>) -> Option<Tr
         if s.length_scale.is_nan() || s.length_scale <= 0.0 {
             t.problem(
                 "length_scale",
-                ks[k].to_string(),
+                num(ks[k]),
                 format!(
                     "section {}: the true length scale must stay positive",
                     k + 1
@@ -85,11 +85,11 @@ pub(super) fn read_truth(t: &Table<'_>, model: Option<&RobotModel>) -> Option<Tr
         if s.link_length < 0.0 {
             t.problem(
                 "link_offset",
-                dl[k].to_string(),
+                num(dl[k]),
                 format!(
                     "section {}: the true link length {} m is negative",
                     k + 1,
-                    s.link_length
+                    num(s.link_length)
                 ),
             );
             ok = false;

@@ -1,7 +1,7 @@
 //! The `[world]` section: gravity and the payload on the top disk (the
 //! dynamic contact model uses them; the kinematic models have no forces).
 
-use crate::config::input::Table;
+use crate::config::input::{Table, num};
 
 use super::WorldSpec;
 
@@ -19,7 +19,12 @@ pub(super) fn read_world(t: &Table<'_>) -> WorldSpec {
     if gravity.norm() > 1000.0 {
         w.problem(
             "gravity",
-            format!("[{}, {}, {}]", gravity.x, gravity.y, gravity.z),
+            format!(
+                "[{}, {}, {}]",
+                num(gravity.x),
+                num(gravity.y),
+                num(gravity.z)
+            ),
             "must be at most 1000 m/s² in magnitude",
         );
     }

@@ -253,11 +253,10 @@ impl RunState {
             }
             _ => cyc.tendons.clone(),
         };
-        let params = gait.params(cyc.samples);
         let mut prev_a = 0.0;
         let mut last: Option<(Eval, f64, Vec<Tendons>)> = None;
         let mut halt_link = None;
-        for &a in &params {
+        for a in gait.params(cyc.samples) {
             let step = self.sample(setup, ev, &halting, &target, prev_a, a)?;
             self.record_step(setup, &mut halting, cycle, &step);
             prev_a = step.a;

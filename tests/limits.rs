@@ -1,0 +1,335 @@
+//! Issue 16, "Panics and unbounded allocation" and "Messages": sizes from
+//! the user are checked against the documented limits (src/config/limits.rs)
+//! before anything of that size is allocated, with exit code 2 and a message
+//! that names the flag or field, the value and the rule.
+
+#[path = "common/cli.rs"]
+mod cli;
+
+use std::path::{Path, PathBuf};
+
+use cli::{kresling, ok, s};
+
+const SMALL: &str = "tests/data/sweep-small.toml";
+
+/// `tests/data/sweep-small.toml` with the first `from` replaced by
+/// `to`, written into `dir` (the robot path made absolute).
+fn small_scene_with(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(SMALL).unwrap();
+    assert!(text.contains(from), "{from} not in {SMALL}");
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    let text = text.replacen(from, to, 1).replace(
+        "robot = \"../../models/kresling-3.toml\"",
+        &format!("robot = {:?}", robot.to_str().unwrap()),
+    );
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn fk_samples(k: &str) -> (i32, String, String) {
+    kresling(&[
+        "fk",
+        "--model",
+        "models/kresling-3.toml",
+        "--json",
+        "--samples",
+        k,
+        "--tendons",
+        "0.040,0.050,0.045",
+        "--tendons",
+        "0.045,0.045,0.045",
+        "--tendons",
+        "0.030,0.050,0.040",
+    ])
+}
+
+#[test]
+fn fk_huge_samples_exit_2_against_the_backbone_point_limit() {
+    // capacity overflow, a 72 GB allocation, and a 3k that wrapped to 2
+    for k in ["18446744073709551615", "1000000000", "6148914691236517206"] {
+        let (code, out, err) = fk_samples(k);
+        assert_eq!(code, 2, "--samples {k}: {err}");
+        assert!(out.is_empty(), "--samples {k}: nothing on stdout");
+        assert!(
+            err.contains(&format!("--samples {k}:")) && err.contains("over the limit of 100,000"),
+            "--samples {k}: {err}"
+        );
+    }
+    // the largest that fits, 33,333 per section for 3 sections
+    let (code, out, err) = fk_samples("33333");
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["backbone"].as_array().unwrap().len(), 99_999);
+    assert_eq!(fk_samples("33334").0, 2);
+}
+
+#[test]
+fn huge_gait_repeat_is_refused_by_check_and_run_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = small_scene_with(tmp.path(), "repeat = 1", "repeat = 1000000000");
+    let out = tmp.path().join("out");
+    let started = std::time::Instant::now();
+    for args in [
+        vec!["check", s(&scene)],
+        vec!["run", s(&scene), "--out", s(&out), "--quiet", "--no-render"],
+    ] {
+        let (code, _, err) = kresling(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("gait.repeat = 1000000000")
+                && err.contains("80,000,000,001 samples")
+                && err.contains("over the limit of 200,000 samples per run"),
+            "{args:?}: {err}"
+        );
+    }
+    // the repeat copies were never made (1e7 copies took 3.4 s to check)
+    assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
+    assert!(!out.exists(), "nothing is written for bad input");
+}
+
+#[test]
+fn huge_samples_per_cycle_is_refused_by_check_and_run_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = small_scene_with(
+        tmp.path(),
+        "samples_per_cycle = 20",
+        "samples_per_cycle = 1000000000",
+    );
+    let out = tmp.path().join("out");
+    for args in [
+        vec!["check", s(&scene)],
+        vec!["run", s(&scene), "--out", s(&out), "--quiet", "--no-render"],
+    ] {
+        let (code, _, err) = kresling(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("gait.samples_per_cycle = 1000000000")
+                && err.contains("over the limit of 200,000 samples per run"),
+            "{args:?}: {err}"
+        );
+    }
+    // a cycle's own `samples` is named when it is the one that is too big
+    let scene = small_scene_with(
+        tmp.path(),
+        "[[gait.cycles]]\ntendons",
+        "[[gait.cycles]]\nsamples = 300000\ntendons",
+    );
+    let (code, _, err) = kresling(&["check", s(&scene)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("gait.cycles[0].samples = 300000"), "{err}");
+}
+
+#[test]
+fn a_sweep_variant_over_the_sample_limit_is_a_failed_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("sweep");
+    ok(&[
+        "sweep",
+        SMALL,
+        "--seeds",
+        "1",
+        "--vary",
+        "gait.samples_per_cycle=1000000000",
+        "--out",
+        s(&d),
+        "--quiet",
+        "--no-plots",
+    ]);
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 2, "{csv}");
+    assert!(lines[1].contains(",failed,"), "{csv}");
+    assert!(
+        lines[1].contains("gait.samples_per_cycle = 1000000000"),
+        "{csv}"
+    );
+    assert!(d.join("sweep.json").is_file());
+}
+
+#[test]
+fn sweeps_over_the_run_limit_exit_2_without_overflow() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("x");
+    // four times 65,536 values: 2^64 variants, which used to wrap to "0 of 0 runs"
+    let vary = [
+        "pipe.radius=0.02..0.03:65536",
+        "truth.tendon_radius_scale=0.9..1.1:65536",
+        "truth.length_scale=0.9..1.1:65536",
+        "truth.actuator_noise=0..1e-5:65536",
+    ];
+    let mut args = vec!["sweep", SMALL, "--seeds", "1", "--out", s(&d)];
+    for v in vary {
+        args.extend(["--vary", v]);
+    }
+    let (code, _, err) = kresling(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("18,446,744,073,709,551,616 runs")
+            && err.contains("over the limit of 1,000,000 runs per sweep")
+            && err.contains("pipe.radius (65536 values)"),
+        "{err}"
+    );
+    // over the limit: 11 seeds × 100,000 values
+    let (code, _, err) = kresling(&[
+        "sweep",
+        SMALL,
+        "--seeds",
+        "11",
+        "--vary",
+        "pipe.radius=0.02..0.03:100000",
+        "--out",
+        s(&d),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--seeds 11") && err.contains("1,100,000 runs"),
+        "{err}"
+    );
+    assert!(!d.exists(), "nothing is written for bad input");
+}
+
+#[test]
+fn sweep_merge_of_a_plan_with_an_empty_vary_exits_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("one");
+    ok(&[
+        "sweep",
+        SMALL,
+        "--seeds",
+        "1",
+        "--vary",
+        "pipe.radius=0.015",
+        "--out",
+        s(&d),
+        "--quiet",
+        "--no-plots",
+    ]);
+    let json = d.join("sweep.json");
+    let mut j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let vary = j["plan"]["vary"][0]
+        .as_object_mut()
+        .expect("plan.vary[0] in sweep.json");
+    assert!(vary.contains_key("values"));
+    vary.insert("values".into(), serde_json::json!([]));
+    std::fs::write(&json, serde_json::to_string(&j).unwrap()).unwrap();
+    let merged = tmp.path().join("merged");
+    let (code, _, err) = kresling(&["sweep-merge", s(&d), "--out", s(&merged), "--no-plots"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("sweep.json") && err.contains("--vary pipe.radius: has no values"),
+        "{err}"
+    );
+}
+
+#[test]
+fn negative_numeric_flags_name_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    for (args, flag, value) in [
+        (
+            vec!["run", SMALL, "--seeds", "-1", "--out", s(&out)],
+            "--seeds <SEEDS>",
+            "-1",
+        ),
+        (
+            vec!["run", SMALL, "--seed", "-5", "--out", s(&out)],
+            "--seed <SEED>",
+            "-5",
+        ),
+        (
+            vec!["sweep", SMALL, "--seeds", "-1", "--out", s(&out)],
+            "--seeds <SEEDS>",
+            "-1",
+        ),
+        (
+            vec![
+                "sweep",
+                SMALL,
+                "--seeds",
+                "1",
+                "--jobs",
+                "-2",
+                "--out",
+                s(&out),
+            ],
+            "--jobs <JOBS>",
+            "-2",
+        ),
+        (
+            vec![
+                "sweep",
+                SMALL,
+                "--seeds",
+                "1",
+                "--first-seed",
+                "-3",
+                "--out",
+                s(&out),
+            ],
+            "--first-seed <FIRST_SEED>",
+            "-3",
+        ),
+    ] {
+        let (code, _, err) = kresling(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("invalid value '{value}' for '{flag}'"))
+                && err.contains("must be a whole number"),
+            "{args:?}: {err}"
+        );
+    }
+    let (code, _, err) = fk_samples("-3");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("invalid value '-3' for '--samples <K>'"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn os_errors_are_printed_once() {
+    let (code, _, err) = kresling(&["check", "tests/data/no-such-scene.toml"]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.matches("(os error 2)").count(), 1, "{err}");
+    assert!(
+        err.contains("tests/data/no-such-scene.toml: cannot read"),
+        "{err}"
+    );
+}
+
+#[test]
+fn numbers_in_messages_are_short_and_exact() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = small_scene_with(tmp.path(), "radius = 0.02625", "radius = 1e-300");
+    let (code, _, err) = kresling(&["check", s(&scene)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("pipe.radius = 1e-300: ") && err.contains("inner radius 1e-300 m"),
+        "{err}"
+    );
+    assert!(!err.contains("0000000000"), "300 digits: {err}");
+}
+
+#[test]
+fn fk_reports_every_bad_tendons_group() {
+    let (code, _, err) = kresling(&[
+        "fk",
+        "--model",
+        "models/kresling-3.toml",
+        "--tendons",
+        "0.04,x,0.04",
+        "--tendons",
+        "0.04,0.04",
+        "--tendons",
+        "0.03,0.05,0.04",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("2 problems with the flags"), "{err}");
+    assert!(err.contains("--tendons group 1 (\"0.04,x,0.04\")"), "{err}");
+    assert!(err.contains("--tendons group 2 (\"0.04,0.04\")"), "{err}");
+}
