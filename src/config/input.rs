@@ -155,8 +155,15 @@ impl Problems {
 /// A number for messages, in its shortest exact form: the fewest digits
 /// that read back as the same `f64`, in exponent form when very small or
 /// large (`1e-300`, not 300 digits; `0.02625`; `5.0`).
+/// Non-finite numbers are spelt as in TOML (`nan`, `inf`, `-inf`).
 pub fn num(x: f64) -> String {
-    format!("{x:?}")
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
 }
 
 /// A short rendering of a TOML value for messages (numbers as [`num`]).
