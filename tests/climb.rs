@@ -26,7 +26,7 @@ fn heights(name: &str) -> Vec<f64> {
 
 #[test]
 fn paper_profile_free_space_heights() {
-    // ../shared/notes/seed-errata.md, recomputed independently there
+    // docs/seed-errata.md, recomputed independently there
     let a = heights("paper-seq-a-free");
     let want_a = [0.03085, 0.02014, 0.04628, 0.03168, 0.04886];
     for (g, w) in a.iter().zip(want_a) {

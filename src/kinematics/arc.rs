@@ -13,7 +13,7 @@
 //!   `((1 − cos θ)/κ · cos φ, (1 − cos θ)/κ · sin φ, sin θ/κ)`.
 //!
 //! The paper's eqs. 1–2 swap the names θ and φ and flip a sign
-//! (`../shared/notes/seed-errata.md`); this is the consistent form.
+//! (`docs/seed-errata.md`); this is the consistent form.
 //!
 //! Internally the arc is held as `(s, ωx, ωy)` with the *bending vector*
 //! `ω = θ (cos φ, sin φ)`, which is **linear** in the tendon lengths:

@@ -4,7 +4,7 @@
 //! the rigid link of length `L_k` along the arc's end tangent (the end
 //! frame's z axis). Section k's base frame is `T_base · T_1 ⋯ T_{k−1}`. This
 //! is the exact product the paper's `p_k = p_{k−1} + R_k[0,0,L] + d_k` leaves
-//! out (it composes no rotations; see `../shared/notes/seed-errata.md`).
+//! out (it composes no rotations; see `docs/seed-errata.md`).
 
 use nalgebra::{Dyn, Isometry3, Matrix3, OMatrix, Point3, Translation3, U6, Vector3};
 
