@@ -333,3 +333,182 @@ fn fk_reports_every_bad_tendons_group() {
     assert!(err.contains("--tendons group 1 (\"0.04,x,0.04\")"), "{err}");
     assert!(err.contains("--tendons group 2 (\"0.04,0.04\")"), "{err}");
 }
+
+/// Issue 16, "Messages": a free-space run prints no `NaN` clearance, a
+/// clearance that rounds to zero prints without a sign, and `check` names
+/// the contact model as `run` does, with "1 section" in the singular.
+#[test]
+fn terminal_summaries_say_what_happened() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ok(&[
+        "run",
+        "scenes/paper-seq-a-free.toml",
+        "--quiet",
+        "--no-render",
+        "--out",
+        s(&dir.path().join("free")),
+    ]);
+    assert!(!out.contains("NaN"), "{out}");
+    assert!(out.contains("no wall (free space)"), "{out}");
+    assert!(out.contains("contact none"), "{out}");
+    let out = ok(&[
+        "run",
+        "scenes/climb-straight.toml",
+        "--quiet",
+        "--no-render",
+        "--out",
+        s(&dir.path().join("straight")),
+    ]);
+    assert!(!out.contains("-0.000000"), "{out}");
+    assert!(out.contains("min clearance 0.000000 m"), "{out}");
+    let out = ok(&["check", "scenes/paper-seq-a-free.toml"]);
+    assert!(out.contains("(1 section)"), "{out}");
+    assert!(out.contains("contact none"), "{out}");
+}
+
+/// Issue 16, "Validation gaps": a bad `--out` (an existing file, a path
+/// under a file) is bad input, exit 2, before anything is simulated.
+#[test]
+fn bad_out_paths_exit_2_before_simulating() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under = file.join("sub");
+    for cmd in ["run", "compare"] {
+        for out in [&file, &under] {
+            let (code, _, err) = kresling(&[
+                cmd,
+                "scenes/climb-straight.toml",
+                "--quiet",
+                "--no-render",
+                "--out",
+                s(out),
+            ]);
+            assert_eq!(code, 2, "{cmd} --out {}: {err}", out.display());
+            assert!(err.contains("--out"), "{err}");
+            assert!(err.contains("a-file"), "{err}");
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// Issue 16: the analytic model on a mesh pipe is bad input (exit 2), said
+/// once, as `compare` says it.
+#[test]
+fn analytic_contact_on_a_mesh_pipe_is_bad_input_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = kresling(&[
+        "run",
+        "scenes/climb-mesh.toml",
+        "--contact",
+        "analytic",
+        "--quiet",
+        "--no-render",
+        "--out",
+        s(dir.path()),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--contact analytic"), "{err}");
+    assert_eq!(err.matches("mesh pipe").count(), 1, "{err}");
+}
+
+/// Issue 16, "Validation gaps": a robot placed beyond the pipe's length is
+/// refused by `check` and `run` (exit 2, naming `initial.position`).
+#[test]
+fn a_robot_outside_the_pipe_length_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/climb-straight.toml").unwrap();
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    let text = text
+        .replace(
+            "\"../models/kresling-3.toml\"",
+            &format!("{:?}", robot.to_str().unwrap()),
+        )
+        .replacen(
+            "position = [0.0, 0.0, 0.0]",
+            "position = [0.0, 0.0, 5.0]",
+            1,
+        );
+    assert!(
+        text.contains("position = [0.0, 0.0, 5.0]"),
+        "scene layout changed"
+    );
+    let p = dir.path().join("outside.toml");
+    std::fs::write(&p, text).unwrap();
+    for cmd in [
+        &["check", s(&p)][..],
+        &[
+            "run",
+            s(&p),
+            "--quiet",
+            "--no-render",
+            "--out",
+            s(&dir.path().join("o")),
+        ][..],
+    ] {
+        let (code, _, err) = kresling(cmd);
+        assert_eq!(code, 2, "{cmd:?}: {err}");
+        assert!(err.contains("initial.position"), "{err}");
+        assert!(err.contains("outside the pipe's length"), "{err}");
+    }
+}
+
+/// Issue 16, "Validation gaps": `check` validates a mesh pipe's OBJ file
+/// (exit 2 naming the scene's `pipe.file` and the file's own vertex number),
+/// and a mesh narrower than the robot fails the initial fit check.
+#[test]
+fn check_validates_mesh_files_and_their_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/climb-mesh.toml").unwrap();
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    let scene_with = |obj: &Path, name: &str| {
+        let mut out = String::new();
+        for line in text.lines() {
+            let l = if line.starts_with("robot") {
+                format!("robot = {:?}", robot.to_str().unwrap())
+            } else if line.starts_with("file") {
+                format!("file = {:?}", obj.to_str().unwrap())
+            } else {
+                line.to_string()
+            };
+            out.push_str(&l);
+            out.push('\n');
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, out).unwrap();
+        p
+    };
+    let bad = dir.path().join("bad.obj");
+    std::fs::write(
+        &bad,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 nan\nf 5 4 3\n",
+    )
+    .unwrap();
+    let sc = scene_with(&bad, "bad.toml");
+    let (code, _, err) = kresling(&["check", s(&sc)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("pipe.file") && err.contains("vertex 5"),
+        "{err}"
+    );
+    // A straight wall of half the robot's radius: the robot cannot fit.
+    let narrow = dir.path().join("narrow.obj");
+    let mesh = kresling::geometry::pipe::Pipe::straight(
+        0.008,
+        nalgebra::Point3::new(0.0, 0.0, 0.0),
+        nalgebra::Vector3::new(0.0, 0.0, 1.0),
+        1.5,
+    )
+    .unwrap()
+    .wall_mesh(64, 0.01)
+    .unwrap();
+    mesh.write_obj(&narrow).unwrap();
+    let sc = scene_with(&narrow, "narrow.toml");
+    let (code, _, err) = kresling(&["check", s(&sc)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("does not fit"), "{err}");
+}

@@ -22,14 +22,20 @@ pub fn run(a: CheckArgs) -> anyhow::Result<ExitCode> {
     {
         let s = Scene::from_table(&a.file, &table)?;
         println!(
-            "{}: ok: scene {:?}, robot {:?} ({} sections), {} cycle(s), pipe {}, contact {} ({})",
+            "{}: ok: scene {:?}, robot {:?} ({} section{}), {} cycle(s), pipe {}, contact {} ({})",
             a.file.display(),
             s.name,
             s.model.name,
             s.model.sections.len(),
+            if s.model.sections.len() == 1 { "" } else { "s" },
             s.gait.cycles.len(),
             s.pipe.as_ref().map_or("none", |p| p.kind),
-            s.contact.model.name(),
+            // as `run` reports it: no pipe, no contact model
+            if s.pipe.is_none() {
+                "none"
+            } else {
+                s.contact.model.name()
+            },
             s.contact.rule.bodies.name()
         );
         return Ok(ExitCode::SUCCESS);

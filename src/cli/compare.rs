@@ -46,6 +46,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-compare", scene.name)));
+    super::writable_out(&dir)?;
     let results = run_all(&scene, &dir, a.quiet)?;
     let c = Comparison::of(&scene, &results[0], &results[1]);
     let (rd, sd) = &results[2];

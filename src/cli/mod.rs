@@ -16,6 +16,33 @@ use clap::{Parser, Subcommand};
 #[error("{0}")]
 pub struct BadInput(pub String);
 
+/// Check an output folder before any work is done, so that a bad `--out`
+/// is bad input (exit 2) and not a failure after the whole simulation: it
+/// must be a folder or creatable as one (no file in its place or on its
+/// path), and writable. Creates it.
+pub fn writable_out(dir: &std::path::Path) -> Result<(), BadInput> {
+    let shown = dir.display();
+    if dir.exists() && !dir.is_dir() {
+        return Err(BadInput(format!(
+            "--out {shown}: a file of that name exists; the output must be a folder"
+        )));
+    }
+    if let Some(file) = dir.ancestors().skip(1).find(|a| a.is_file()) {
+        return Err(BadInput(format!(
+            "--out {shown}: {} is a file, so no folder can be made under it",
+            file.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| BadInput(format!("--out {shown}: cannot create the folder: {e}")))?;
+    let probe = dir.join(format!(".kresling-write-test.{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| BadInput(format!("--out {shown}: cannot write there: {e}")))?;
+    // best effort: the probe is empty and hidden
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// A clap value parser for a whole-number flag (`--seeds`, `--samples`, …):
 /// its message states the rule, and clap's names the flag. The flags that
 /// take one also accept a leading `-` (`allow_negative_numbers`), so that

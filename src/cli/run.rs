@@ -73,6 +73,13 @@ pub(super) fn bar(quiet: bool, total: usize, label: &str) -> ProgressBar {
     pb
 }
 
+/// A length in metres to the micrometre, without a sign on a value that
+/// rounds to zero (`-0.000000` reads as a penetration that is not there).
+fn micro(x: f64) -> String {
+    let r = (x * 1e6).round() / 1e6;
+    format!("{:.6}", if r == 0.0 { 0.0 } else { r })
+}
+
 fn print_summary(s: &Summary, dir: &Path) {
     println!(
         "scene {}  contact {} ({})  profile {}  seed {}",
@@ -86,16 +93,16 @@ fn print_summary(s: &Summary, dir: &Path) {
         "  final height: bottom {:.4} m, top {:.4} m (climbed {:.4} m)",
         s.final_bottom_height, s.final_top_height, s.climbed
     );
-    println!(
-        "  min clearance {:.6} m, max penetration {:.6} m, wall time {:.3} s",
-        if s.min_clearance.is_finite() {
-            s.min_clearance
-        } else {
-            f64::NAN
-        },
-        s.max_penetration,
-        s.wall_time_s
-    );
+    if s.min_clearance.is_finite() {
+        println!(
+            "  min clearance {} m, max penetration {} m, wall time {:.3} s",
+            micro(s.min_clearance),
+            micro(s.max_penetration),
+            s.wall_time_s
+        );
+    } else {
+        println!("  no wall (free space), wall time {:.3} s", s.wall_time_s);
+    }
     if let Some(d) = &s.dynamics {
         println!(
             "  dynamic: {}; progress {:.4} m (kinematic {:.4} m, efficiency {}); max normal force {:.3} N; slip {:.4} m",
@@ -131,10 +138,18 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         .contact
         .map(ModelKind::from)
         .unwrap_or(scene.contact.model);
+    if kind == ModelKind::Analytic && scene.pipe.as_ref().is_some_and(|p| p.geometry.is_none()) {
+        return Err(super::BadInput(format!(
+            "--contact analytic: {} has a mesh pipe, which has no analytic model (it needs a straight or bent pipe); use physics or dynamic",
+            a.scene.display()
+        ))
+        .into());
+    }
     scene.contact.model = kind;
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    super::writable_out(&dir)?;
     if a.export_graph.is_some() && scene.imu.is_none() && scene.estimators.is_none() {
         return Err(super::BadInput(format!(
             "--export-graph: {} has no [imu] or [estimators] section, so no smoother runs",

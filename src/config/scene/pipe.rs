@@ -158,6 +158,11 @@ fn read_mesh_file(dir: &Path, t: &Table<'_>) -> Option<PathBuf> {
             format!("mesh file not found (looked for {})", p.display()),
         );
         None
+    } else if let Err(e) = crate::geometry::pipe::load_obj(&p) {
+        // `check` validates the mesh too, so that `run` never meets a bad
+        // one after the scene was accepted.
+        t.problem("file", format!("{f:?}"), e.to_string());
+        None
     } else {
         Some(p)
     }

@@ -204,6 +204,8 @@ fn check_fit(
                 num(p.radius)
             ),
         );
+    } else if let (None, Some(file)) = (&p.geometry, &p.mesh_file) {
+        check_mesh_fit(t, m, file, initial, u);
     } else if let Some(geom) = &p.geometry {
         let mut caps = Vec::new();
         gait::shape(m, Profile::Exact, End::Bottom, initial, u, &mut caps);
@@ -224,6 +226,71 @@ fn check_fit(
                 ),
             );
         }
+        // The body must start inside the pipe's length: outside it there is
+        // no wall, and a run would "climb" through the air.
+        let length = geom.centreline.length();
+        let outside = caps.iter().enumerate().find_map(|(i, c)| {
+            [c.a, c.b]
+                .into_iter()
+                .map(|q| geom.axial_coordinate(&q))
+                .find(|s| !(-1e-9..=length + 1e-9).contains(s))
+                .map(|s| (i, s))
+        });
+        if let Some((i, s)) = outside {
+            t.problem(
+                "initial.position",
+                "",
+                format!(
+                    "the robot starts outside the pipe's length: link {} reaches {} m along the centreline, and the pipe spans 0 … {} m from its start",
+                    layout.ids[i],
+                    num(s),
+                    num(length)
+                ),
+            );
+        }
+    }
+}
+
+/// Fit check against a wall mesh file (already validated by the `[pipe]`
+/// reader): no link may penetrate the mesh at the initial pose, by the
+/// physics model's exact distances.
+fn check_mesh_fit(
+    t: &Table<'_>,
+    m: &RobotModel,
+    file: &Path,
+    initial: &Isometry3<f64>,
+    u: &[Tendons],
+) {
+    use crate::contact::physics::{PhysicsContact, PhysicsOptions};
+    let Ok(mesh) = crate::geometry::pipe::load_obj(file) else {
+        return; // reported by the `[pipe]` reader
+    };
+    let mut caps = Vec::new();
+    gait::shape(m, Profile::Exact, End::Bottom, initial, u, &mut caps);
+    let Ok(mut pc) = PhysicsContact::new(&mesh, &caps, &PhysicsOptions::default()) else {
+        return;
+    };
+    let mut out = Vec::new();
+    if pc.evaluate(&caps, &mut out).is_err() {
+        return;
+    }
+    let layout = body::BodyLayout::new(m);
+    if let Some((i, c)) = out
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.penetration > 1e-9)
+        .max_by(|a, b| a.1.penetration.total_cmp(&b.1.penetration))
+    {
+        t.problem(
+            "initial",
+            "",
+            format!(
+                "the robot does not fit the mesh pipe {} at its initial pose: link {} penetrates the wall by {:.6} m",
+                file.display(),
+                layout.ids[i],
+                c.penetration
+            ),
+        );
     }
 }
 

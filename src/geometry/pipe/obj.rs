@@ -50,6 +50,7 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<TriMesh, PipeError> {
         path: path.to_path_buf(),
         reason,
     };
+    prescan(&text).map_err(bad)?;
     let opts = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,
@@ -113,4 +114,59 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<TriMesh, PipeError> {
         return Err(bad("the file contains no triangles".into()));
     }
     Ok(mesh)
+}
+
+/// Check the vertices and face indices in the file's own numbering before
+/// tobj parses it: tobj renumbers the vertices of each object in the order
+/// the faces use them, so its indices would name the wrong vertex (the
+/// file's 5th vertex as "vertex 10"). A line scan is all this needs; the
+/// parsing itself stays tobj's.
+fn prescan(text: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(text);
+    let mut vertices = 0usize;
+    let mut faces: Vec<(usize, i64)> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                vertices += 1;
+                let xyz: Vec<&str> = words.take(3).collect();
+                let ok = xyz.len() == 3
+                    && xyz
+                        .iter()
+                        .all(|w| w.parse::<f64>().is_ok_and(f64::is_finite));
+                if !ok {
+                    return Err(format!(
+                        "vertex {vertices} (line {}) = {:?}: a vertex needs three finite coordinates",
+                        n + 1,
+                        xyz.join(" ")
+                    ));
+                }
+            }
+            Some("f") => {
+                for w in words {
+                    let first = w.split('/').next().unwrap_or("");
+                    let i: i64 = first.parse().map_err(|_| {
+                        format!("line {}: face index {w:?} is not a whole number", n + 1)
+                    })?;
+                    // A negative index counts back from the last vertex so far.
+                    let resolved = if i < 0 { vertices as i64 + 1 + i } else { i };
+                    faces.push((n + 1, resolved));
+                    if i == 0 {
+                        return Err(format!("line {}: face index 0 (OBJ counts from 1)", n + 1));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some((line, i)) = faces
+        .iter()
+        .find(|(_, i)| *i < 1 || *i as u64 > vertices as u64)
+    {
+        return Err(format!(
+            "line {line}: a face uses vertex {i}, but the file has {vertices} vertices"
+        ));
+    }
+    Ok(())
 }

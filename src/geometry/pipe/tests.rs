@@ -308,5 +308,33 @@ fn obj_roundtrip_and_errors() {
         let e = r.expect_err(name);
         assert!(e.to_string().contains(name), "{name}: {e}");
     }
+    // Errors name the file's own vertex and line numbers (tobj renumbers
+    // vertices in the order the faces use them).
+    let numbered = [
+        (
+            "fifth-nan.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 nan\nf 5 4 3\nf 1 2 3\n",
+            "vertex 5 (line 5)",
+        ),
+        (
+            "face-range.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n",
+            "line 5: a face uses vertex 7, but the file has 3 vertices",
+        ),
+        (
+            "negative.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+            "uses vertex 0",
+        ),
+    ];
+    for (name, text, want) in numbered {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let e = load_obj(&p).expect_err(name).to_string();
+        assert!(e.contains(want), "{name}: {e}");
+    }
+    let ok = dir.join("negative-ok.obj");
+    std::fs::write(&ok, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n").unwrap();
+    assert_eq!(load_obj(&ok).unwrap().indices.len(), 1);
     let _ = std::fs::remove_dir_all(&dir);
 }
