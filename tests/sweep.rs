@@ -446,3 +446,100 @@ fn estimator_metrics_are_swept_and_estimators_can_be_chosen() {
     assert_eq!(code, 2);
     assert!(err.contains("kalman"));
 }
+
+/// Issue 16: a sweep killed with SIGKILL at any point keeps its finished
+/// rows, and `--resume` then completes it to files byte-identical to an
+/// uninterrupted sweep's (kills from before the first run to the end).
+#[test]
+fn sigkill_at_any_point_then_resume_gives_the_uninterrupted_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = |d: &Path| -> Vec<String> {
+        [
+            "sweep",
+            SMALL,
+            "--seeds",
+            "4",
+            "--vary",
+            "truth.tendon_radius_scale=0.98,1.02",
+            "--jobs",
+            "1",
+            "--quiet",
+            "--no-plots",
+            "--out",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .chain([s(d).to_string()])
+        .collect()
+    };
+    let full = tmp.path().join("full");
+    ok(&args(&full).iter().map(String::as_str).collect::<Vec<_>>());
+    let t_full = {
+        let t0 = Instant::now();
+        ok(&args(&tmp.path().join("timed"))
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>());
+        t0.elapsed()
+    };
+    let mut kept_rows = 0;
+    for k in 0..8u32 {
+        let d = tmp.path().join(format!("k{k}"));
+        let mut child = cli::command()
+            .args(args(&d))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(t_full * k / 8);
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        // the runs the killed sweep finished: sweep.csv's rows and the
+        // complete lines of its part files (a cut last line is run again)
+        let mut finished = std::collections::BTreeSet::new();
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            if !e.file_name().to_string_lossy().starts_with(".sweep-rows") {
+                continue;
+            }
+            let t = std::fs::read_to_string(e.path()).unwrap_or_default();
+            for l in t.split_inclusive('\n').filter(|l| l.ends_with('\n')) {
+                let v: serde_json::Value = serde_json::from_str(l).unwrap();
+                finished.insert(v["run"].as_u64().unwrap());
+            }
+        }
+        let in_parts = finished.len();
+        if let Ok(t) = std::fs::read_to_string(d.join("sweep.csv")) {
+            for l in t.lines().skip(1) {
+                finished.insert(l.split(',').next().unwrap().parse::<u64>().unwrap());
+            }
+        }
+        kept_rows += in_parts;
+        let mut a = args(&d);
+        a.push("--resume".into());
+        let out = ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        // every row the killed sweep finished is kept, not run again
+        let skipped = finished.len();
+        if skipped > 0 {
+            assert!(
+                out.contains(&format!("skipped {skipped} finished earlier")),
+                "kill {k}: runs {finished:?} finished: {out}"
+            );
+        }
+        for f in ["sweep.csv", "sweep.json"] {
+            same_file(&full.join(f), &d.join(f));
+        }
+        assert_eq!(
+            text(&d.join("sweep-timing.csv")).lines().count(),
+            9,
+            "kill {k}: {out}"
+        );
+        let left: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect();
+        assert!(left.is_empty(), "kill {k}: {left:?}");
+    }
+    // some kills fell mid-sweep, with finished rows only in a part file
+    assert!(kept_rows > 0, "no kill left rows in a part file");
+}

@@ -15,9 +15,10 @@
 //!
 //! Outputs in the sweep folder: `sweep.csv` (reproducible byte for byte:
 //! no wall-clock figures), `sweep-timing.csv`, `sweep.json`, `plots/`.
-//! While it runs, finished rows go to a hidden part file; `sweep.csv` is
-//! written (temp file + rename) when the sweep ends or is interrupted, so
-//! it is always complete, and `--resume` continues from it.
+//! While it runs, finished rows go to a hidden part file, flushed row by
+//! row; `sweep.csv` is written (temp file + rename) when the sweep ends or
+//! is interrupted, so it is always complete, and `--resume` continues from
+//! it and from the part files of killed sweeps of the same plan.
 
 pub mod csv;
 pub mod exec;
@@ -256,25 +257,44 @@ pub fn prepare(opts: &SweepOptions) -> Result<(Plan, toml::Table), SweepError> {
 
 /// Write `sweep.csv`, `sweep-timing.csv`, `sweep.json` and the plots of
 /// a folder from its earlier files (when `resume`) and a part file.
+///
+/// `resume_from`: which runs `sweep.csv` already holds (resuming);
+/// `recovered`: part files of killed sweeps of the same plan, whose rows
+/// not in `sweep.csv` are kept.
 fn finalize(
     dir: &Path,
     plan: &Plan,
     shard: Option<Shard>,
     resume_from: Option<&[bool]>,
+    recovered: &[PathBuf],
     part: &Path,
     plots: bool,
 ) -> Result<SweepStats, SweepError> {
     let csv_path = dir.join(files::CSV);
     let timing_path = dir.join(files::TIMING);
     let keep_old = |run: u64| resume_from.is_some_and(|d| d.get(run as usize) == Some(&true));
+    let keep_new = |run: u64| !keep_old(run);
     let mut inputs: Vec<rows::Input<'_>> = Vec::new();
-    if resume_from.is_some() {
+    if resume_from.is_some() && csv_path.is_file() {
         inputs.push(rows::Source::Csv(csv_path.clone()).into());
+    }
+    for p in recovered {
+        inputs.push(rows::Input {
+            source: rows::Source::Part(p.clone(), rows::Part::Cells),
+            keep: Some(&keep_new),
+        });
     }
     inputs.push(rows::Source::Part(part.to_path_buf(), rows::Part::Cells).into());
     let header = rows::sweep_header(plan, &rows::columns(&inputs)?);
     rows::write_merged(&csv_path, &header, &inputs)?;
 
+    // Timing rows: the old file's for runs in sweep.csv, a recovered part's
+    // for runs the old file lacks (a kill can fall between the two files).
+    let in_timing = match resume_from {
+        Some(_) if timing_path.is_file() => rows::finished_runs(&timing_path, plan.runs())?,
+        _ => Vec::new(),
+    };
+    let keep_recovered_timing = |run: u64| in_timing.get(run as usize) != Some(&true);
     let mut tinputs: Vec<rows::Input<'_>> = Vec::new();
     if resume_from.is_some() && timing_path.is_file() {
         tinputs.push(rows::Input {
@@ -282,11 +302,39 @@ fn finalize(
             keep: Some(&keep_old),
         });
     }
+    for p in recovered {
+        tinputs.push(rows::Input {
+            source: rows::Source::Part(p.clone(), rows::Part::Timing),
+            keep: Some(&keep_recovered_timing),
+        });
+    }
     tinputs.push(rows::Source::Part(part.to_path_buf(), rows::Part::Timing).into());
     let theader: Vec<String> = rows::TIMING_COLUMNS.iter().map(|s| s.to_string()).collect();
     rows::write_merged(&timing_path, &theader, &tinputs)?;
 
     summarise(dir, plan, shard, plots)
+}
+
+/// The plan on disk before the first run, so that `--resume` after a kill
+/// at any later point can check it: `sweep.json` first, then a `sweep.csv`
+/// and `sweep-timing.csv` with no rows. (Every later write replaces
+/// `sweep.csv` before `sweep.json`, so a kill between the two leaves a
+/// `sweep.json` of the same plan.)
+fn write_initial(dir: &Path, plan: &Plan, shard: Option<Shard>) -> Result<(), SweepError> {
+    std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+    let tmp = dir.join(format!(".sweep-init.{}.tmp", std::process::id()));
+    let header = rows::sweep_header(plan, &Default::default());
+    rows::write_merged(&tmp, &header, &[])?;
+    let st = stats::compute(plan, shard, &stats::load(&tmp, plan)?);
+    let json = serde_json::to_string_pretty(&st).expect("statistics serialise");
+    let path = dir.join(files::JSON);
+    crate::output::atomic::write_atomic(&path, format!("{json}\n").as_bytes())
+        .map_err(|e| SweepError::io(&path, e))?;
+    let csv = dir.join(files::CSV);
+    std::fs::rename(&tmp, &csv).map_err(|e| SweepError::io(&csv, e))?;
+    let theader: Vec<String> = rows::TIMING_COLUMNS.iter().map(|s| s.to_string()).collect();
+    rows::write_merged(&dir.join(files::TIMING), &theader, &[])?;
+    Ok(())
 }
 
 /// Compute `sweep.json` from `dir/sweep.csv` and draw the plots.
@@ -311,7 +359,7 @@ pub fn summarise(
 /// Remove temp files that killed sweeps left in `dir` (names
 /// `.sweep….<pid>….tmp` whose process is gone; Linux only, where `/proc`
 /// tells).
-fn clean_stale(dir: &Path) {
+fn clean_stale(dir: &Path, keep: &[PathBuf]) {
     if !Path::new("/proc/self").exists() {
         return;
     }
@@ -320,7 +368,10 @@ fn clean_stale(dir: &Path) {
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        if !(name.starts_with(".sweep") && name.ends_with(".tmp")) {
+        // `.sweep-rows.<pid>.tmp`, `.sweep-init.<pid>.tmp` and the atomic
+        // writer's `.<file>.<pid>.part.tmp` of those and of the sweep's files
+        let ours = name.starts_with('.') && name.trim_start_matches('.').starts_with("sweep");
+        if !(ours && name.ends_with(".tmp")) || keep.contains(&e.path()) {
             continue;
         }
         let pid = name
@@ -334,32 +385,102 @@ fn clean_stale(dir: &Path) {
     }
 }
 
+/// The part files in `dir` that killed sweeps left (`.sweep-rows.<pid>.tmp`
+/// of a process that is gone; Linux only, where `/proc` tells), sorted.
+fn stale_parts(dir: &Path) -> Vec<PathBuf> {
+    if !Path::new("/proc/self").exists() {
+        return Vec::new();
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<PathBuf> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let pid = name.strip_prefix(".sweep-rows.")?.strip_suffix(".tmp")?;
+            (pid.chars().all(|c| c.is_ascii_digit()) && !Path::new("/proc").join(pid).exists())
+                .then(|| e.path())
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// The finished runs of a killed sweep's part file. A kill in the middle of
+/// a write can leave a last line cut short: the complete lines are kept
+/// (the file is rewritten without the rest) and that run is run again.
+fn recover_part(path: &Path, runs: u64) -> Result<Vec<u64>, SweepError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SweepError::io(path, e))?;
+    let mut kept = String::new();
+    let mut found = Vec::new();
+    for line in text.split_inclusive('\n') {
+        let rec = line
+            .strip_suffix('\n')
+            .and_then(|l| serde_json::from_str::<rows::Record>(l).ok())
+            .filter(|r| r.run < runs);
+        let Some(rec) = rec else { break };
+        found.push(rec.run);
+        kept.push_str(line);
+    }
+    if kept.len() != text.len() {
+        crate::output::atomic::write_atomic(path, kept.as_bytes())
+            .map_err(|e| SweepError::io(path, e))?;
+    }
+    Ok(found)
+}
+
 /// Run a sweep. `stop` (set by Ctrl-C) stops scheduling new runs; the
 /// files are then written over the runs that finished.
+///
+/// Durable against kills: `sweep.json` (with the plan) is written before the
+/// first run, every finished row is flushed to the part file as it
+/// completes, and `--resume` takes the rows of `sweep.csv` and of the part
+/// files that killed sweeps of the same plan left in the folder.
 pub fn sweep(opts: &SweepOptions, stop: &AtomicBool) -> Result<SweepReport, SweepError> {
     let (plan, table) = prepare(opts)?;
     let dir = opts.out.clone().unwrap_or_else(|| default_out(&plan.scene));
     let csv_path = dir.join(files::CSV);
+    let json_path = dir.join(files::JSON);
+    let runs = plan.runs();
+    // `done`: runs finished earlier; `in_csv`: those of them in sweep.csv.
     let mut done: Option<Vec<bool>> = None;
-    if opts.resume && csv_path.is_file() {
-        let json = dir.join(files::JSON);
-        let h = stats::read_header(&json)?;
+    let mut in_csv: Option<Vec<bool>> = None;
+    let mut recovered: Vec<PathBuf> = Vec::new();
+    if opts.resume && (csv_path.is_file() || json_path.is_file()) {
+        let h = stats::read_header(&json_path)?;
         if !h.plan.same_sweep(&plan) || h.shard != opts.shard {
             return Err(SweepError::BadArgs(format!(
-                "--resume: {} holds a different sweep (scene, seeds, --vary, --contact, --shard or the input files differ); use another --out or drop --resume",
+                "--resume: {} holds a different sweep (scene, seeds, --vary, --contact, --estimators, --shard or the input files differ); use another --out or drop --resume",
                 dir.display()
             )));
         }
-        done = Some(rows::finished_runs(&csv_path, plan.runs())?);
+        let csv_runs = if csv_path.is_file() {
+            rows::finished_runs(&csv_path, runs)?
+        } else {
+            vec![false; runs as usize]
+        };
+        let mut all = csv_runs.clone();
+        for part in stale_parts(&dir) {
+            for run in recover_part(&part, runs)? {
+                all[run as usize] = true;
+            }
+            recovered.push(part);
+        }
+        done = Some(all);
+        in_csv = Some(csv_runs);
     }
     let todo: Vec<u64> = plan
         .shard_runs(opts.shard)
         .filter(|i| done.as_ref().is_none_or(|d| !d[*i as usize]))
         .collect();
     let skipped = plan.shard_len(opts.shard) - todo.len() as u64;
-    clean_stale(&dir);
+    clean_stale(&dir, &recovered);
     let part_path = dir.join(format!(".sweep-rows.{}.tmp", std::process::id()));
     let mut part = rows::PartWriter::create(&part_path)?;
+    if done.is_none() {
+        write_initial(&dir, &plan, opts.shard)?;
+    }
     let ctx = exec::Context {
         plan: &plan,
         base: &table,
@@ -375,10 +496,14 @@ pub fn sweep(opts: &SweepOptions, stop: &AtomicBool) -> Result<SweepReport, Swee
             &dir,
             &plan,
             opts.shard,
-            done.as_deref(),
+            in_csv.as_deref(),
+            &recovered,
             part.path(),
             opts.plots,
         )?;
+        for p in &recovered {
+            let _ = std::fs::remove_file(p);
+        }
         Ok(SweepReport {
             dir: dir.clone(),
             skipped,
