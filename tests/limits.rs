@@ -512,3 +512,87 @@ fn check_validates_mesh_files_and_their_fit() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("does not fit"), "{err}");
 }
+
+/// Issue 16, "Messages": problems are blamed on what caused them.
+#[test]
+fn messages_blame_the_flag_or_field_that_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    // --estimators bogus is the flag's fault, not the scene file's
+    let (code, _, err) = kresling(&[
+        "sweep",
+        "scenes/estimate-climb.toml",
+        "--seeds",
+        "1",
+        "--estimators",
+        "ekf,bogus",
+        "--quiet",
+        "--out",
+        s(&dir.path().join("sw")),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--estimators") && err.contains("\"bogus\""),
+        "{err}"
+    );
+    assert!(!err.contains("estimators.run"), "{err}");
+    // a missing pipe.kind is the one problem of the [pipe] table
+    let text = std::fs::read_to_string("scenes/climb-straight.toml").unwrap();
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    let text = text
+        .replace(
+            "\"../models/kresling-3.toml\"",
+            &format!("{:?}", robot.to_str().unwrap()),
+        )
+        .replacen("kind = \"straight\"", "", 1);
+    let p = dir.path().join("nokind.toml");
+    std::fs::write(&p, text).unwrap();
+    let (code, _, err) = kresling(&["check", s(&p)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("pipe.kind"), "{err}");
+    assert!(!err.contains("pipe.length"), "{err}");
+    // render of a missing folder says the folder is missing
+    let missing = dir.path().join("no-such-run");
+    let (code, _, err) = kresling(&["render", s(&missing)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no such folder"), "{err}");
+    assert!(!err.contains("inputs/scene.toml"), "{err}");
+}
+
+/// Issue 16, "Messages": a bad bent-pipe geometry is reported under the
+/// scene file's own keys (`bend_radius`, `toward`), not the geometry's.
+#[test]
+fn bent_pipe_problems_use_the_scene_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/climb-elbow.toml").unwrap();
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    let text = text.replace(
+        "\"../models/kresling-3.toml\"",
+        &format!("{:?}", robot.to_str().unwrap()),
+    );
+    for (from, to, want, not) in [
+        (
+            "bend_radius = 0.3",
+            "bend_radius = 0.01",
+            "pipe.segments[1].bend_radius = 0.01",
+            "].radius",
+        ),
+        (
+            "toward = [1.0, 0.0, 0.0]",
+            "toward = [0.0, 0.0, 1.0]",
+            "pipe.toward",
+            "normal",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+        let (code, _, err) = kresling(&["check", s(&p)]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(want), "{err}");
+        assert!(!err.contains(not), "{err}");
+    }
+}

@@ -23,6 +23,13 @@ pub fn err(e: kresling::render::RenderError) -> anyhow::Error {
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<ExitCode> {
+    if !a.dir.is_dir() {
+        return Err(super::BadInput(format!(
+            "render {}: no such folder (give the output folder of a `kresling run` or `compare`)",
+            a.dir.display()
+        ))
+        .into());
+    }
     let files = kresling::render::render_dir(&a.dir).map_err(err)?;
     println!("{} file(s) rendered in {}", files.len(), a.dir.display());
     Ok(ExitCode::SUCCESS)

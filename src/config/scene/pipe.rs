@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Point3, Vector3};
 
 use crate::config::input::Table;
-use crate::geometry::pipe::{Centreline, Pipe, Segment};
+use crate::geometry::pipe::{Centreline, Pipe, PipeError, Segment};
 
 use super::ScenePipe;
 
@@ -39,7 +39,14 @@ pub(super) fn read_pipe(dir: &Path, t: &Table<'_>) -> Option<ScenePipe> {
     let radius = t.f64_min("radius", true);
     let start = vec3(t, "start").map(Point3::from);
     let axis = unit(t, "axis");
-    let kind = kind?;
+    let Some(kind) = kind else {
+        // Without a (valid) kind no kind's own fields can be checked: they
+        // are not unknown, so the one problem to report is the kind.
+        for key in ["length", "segments", "toward", "file"] {
+            t.has(key);
+        }
+        return None;
+    };
     let mut geometry = None;
     let mut mesh_file = None;
     match kind {
@@ -108,11 +115,38 @@ fn bent_pipe(
     };
     match cl.and_then(|c| Pipe::new(r, c)) {
         Ok(p) => Some(p),
+        Err(PipeError::InvalidGeometry { field, value, rule }) => {
+            // The geometry names its own parameters; report the file's keys.
+            let (key, value) = scene_key(&field, value);
+            t.problem(&key, value, rule);
+            None
+        }
         Err(e) => {
             t.problem("segments", "", e.to_string());
             None
         }
     }
+}
+
+/// The `[pipe]` key of a [`Centreline`] / [`Pipe`] parameter:
+/// `segments[i].radius` → `segments[i].bend_radius`, `.angle` → `.bend`,
+/// `.plane_angle` → `.plane`, `normal` → `toward`, `radius` → `radius`
+/// (1-based segment numbers as the geometry gives them are kept).
+fn scene_key(field: &str, value: String) -> (String, String) {
+    let key = if field == "normal" {
+        "toward".to_string()
+    } else if let Some((seg, param)) = field.split_once("].") {
+        let param = match param {
+            "radius" => "bend_radius",
+            "angle" => "bend",
+            "plane_angle" => "plane",
+            other => other,
+        };
+        format!("{seg}].{param}")
+    } else {
+        field.to_string()
+    };
+    (key, value)
 }
 
 /// One `[[pipe.segments]]` table: `straight = length`, or `bend = angle` with `bend_radius`
