@@ -4,8 +4,8 @@
 //! climb inside pipes. The folders are the stages of the data flow:
 //!
 //! [`config`] (scene, model, `[render]`) → [`kinematics`] (PCC arcs, SE(3)
-//! chain) → [`locomotion`] (gait, body, the co-simulation loop) →
-//! [`contact`] (analytic | physics) → [`sensors`] (IMUs) → [`estimation`]
+//! chain) → [`locomotion`] (gait, body, the kinematic and dynamic loops) →
+//! [`contact`] (analytic | physics | dynamic) → [`sensors`] (IMUs) → [`estimation`]
 //! (filters, smoothers, scores) → [`output`] (summary, CSV files) →
 //! [`render`] (PNG, GIF, report). [`geometry`] holds the pipe and the
 //! Lie-group helpers the stages share; [`run`] runs one scene through the

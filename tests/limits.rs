@@ -596,3 +596,21 @@ fn bent_pipe_problems_use_the_scene_keys() {
         assert!(!err.contains(not), "{err}");
     }
 }
+
+/// A model that sets the reserved `tendon_force_limit` is refused, naming
+/// it, instead of being accepted and ignored.
+#[test]
+fn the_reserved_tendon_force_limit_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("models/kresling-3.toml").unwrap();
+    let text = text.replacen("links = 10\n", "links = 10\ntendon_force_limit = 5.0\n", 1);
+    assert!(text.contains("tendon_force_limit"), "model layout changed");
+    let p = dir.path().join("limited.toml");
+    std::fs::write(&p, text).unwrap();
+    let (code, _, err) = kresling(&["check", s(&p)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("tendon_force_limit") && err.contains("not supported"),
+        "{err}"
+    );
+}

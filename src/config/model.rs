@@ -18,7 +18,7 @@
 //! axial_stiffness   = 15.0     # EA (N)
 //! torsional_stiffness = 1.54e-3  # GJ (N·m²), default EI/(1 + ν), ν = 0.3
 //! damping_ratio     = 0.3      # of the first bending mode
-//! tendon_force_limit = 5.0     # N (default: none); parsed and validated, NOT yet applied by the dynamic model
+//! # tendon_force_limit          # reserved: refused until the dynamic model caps its springs
 //! dynamic_links     = 4        # rapier link bodies of the arc in the dynamic model
 //! ```
 //!
@@ -98,8 +98,8 @@ pub struct SectionDynamics {
     /// Damping ratio of the first bending mode (dimensionless; stiffness-
     /// proportional damping of every joint).
     pub damping_ratio: f64,
-    /// Largest tendon force (N). Parsed and validated, not yet applied by
-    /// the dynamic model (its joint springs are uncapped). `None`: no cap.
+    /// Largest tendon force (N). Reserved: a model file that sets it is
+    /// refused until the dynamic model caps its joint springs; always `None`.
     pub tendon_force_limit: Option<f64>,
     /// Rapier link bodies of the arc in the dynamic model.
     pub links: usize,
@@ -381,8 +381,16 @@ fn read_dynamics(t: &Table<'_>) -> Option<SectionDynamics> {
             "must be at most 10 (the first bending mode damped ten times critically)",
         );
     }
+    // Reserved: refused rather than silently ignored, until the dynamic
+    // model caps its joint springs (rapier's passive springs have no cap).
     let limit = if t.has("tendon_force_limit") {
-        t.opt_f64_min("tendon_force_limit", true).map(Some)
+        let v = t.opt_f64_min("tendon_force_limit", true);
+        t.problem(
+            "tendon_force_limit",
+            v.map(num).unwrap_or_default(),
+            "not supported yet: the dynamic model's joint springs are not capped by a tendon force (leave the field out)",
+        );
+        None
     } else {
         Some(None)
     };
