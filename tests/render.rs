@@ -132,6 +132,17 @@ fn climb_straight_renders_every_image_and_render_dir_redraws_them() {
         assert!(html.contains(p), "{p} not in the report");
     }
     assert!(!html.contains("forces.png") && !html.contains("forces3d.png"));
+    // the headline comes first, with units, then every field
+    let head = html.find("class=headline").expect("headline table");
+    let all = html.find("Every summary field").expect("full table");
+    assert!(head < all);
+    let headline = &html[head..all];
+    assert!(
+        headline.contains("climbed") && headline.contains(" mm"),
+        "{headline}"
+    );
+    assert!(headline.contains("deepest penetration"), "{headline}");
+    assert!(!headline.contains("-0.000"), "{headline}");
     // the inputs copy loads on its own
     assert!(dir.join("inputs/scene.toml").is_file() && dir.join("inputs/robot.toml").is_file());
     // `render DIR` gives the same bytes

@@ -52,6 +52,82 @@ fn value(v: &serde_json::Value) -> String {
     }
 }
 
+/// A length in metres as millimetres to `d` decimals, with no sign on a
+/// value that rounds to zero.
+fn mm(x: f64, d: usize) -> String {
+    let v = format!("{:.d$}", x * 1e3);
+    let v = if v
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        v.trim_start_matches('-').to_string()
+    } else {
+        v
+    };
+    format!("{v} mm")
+}
+
+/// The headline of a run's summary, first: progress, contacts and
+/// penetration (and, for the dynamic model, its outcome and forces), with
+/// units and a precision that suits each figure.
+fn headline(out: &mut String, v: &serde_json::Value) {
+    let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    let mut rows: Vec<(&str, String)> = Vec::new();
+    if let Some(fell) = v.get("fell").and_then(serde_json::Value::as_bool) {
+        let outcome = match (
+            fell,
+            v.get("fall_sample").and_then(serde_json::Value::as_u64),
+        ) {
+            (true, Some(i)) => format!("fell at sample {i}"),
+            (true, None) => "fell".into(),
+            (false, _) => "held (no fall)".into(),
+        };
+        rows.push(("outcome (dynamic model)", outcome));
+    }
+    if let Some(x) = f("climbed") {
+        rows.push(("climbed (bottom disk, along the pipe's axis)", mm(x, 1)));
+    }
+    if let Some(x) = f("progress") {
+        rows.push(("progress along the centreline", mm(x, 1)));
+    }
+    if let Some(x) = f("efficiency") {
+        rows.push(("efficiency (vs a non-slipping inchworm)", format!("{x:.2}")));
+    }
+    for (k, label) in [
+        ("cycles", "cycles"),
+        ("switches", "anchor switches"),
+        ("wall_contacts", "wall contacts started"),
+    ] {
+        if let Some(n) = v.get(k).and_then(serde_json::Value::as_u64) {
+            rows.push((label, n.to_string()));
+        }
+    }
+    match f("min_clearance") {
+        Some(x) => rows.push(("smallest clearance", mm(x, 3))),
+        None => rows.push(("smallest clearance", "no wall (free space)".into())),
+    }
+    if let Some(x) = f("max_penetration") {
+        rows.push(("deepest penetration", mm(x, 3)));
+    }
+    if let Some(x) = f("max_normal_force") {
+        rows.push(("largest wall normal force (one body)", format!("{x:.2} N")));
+    }
+    if let Some(x) = f("total_slip") {
+        rows.push(("total slip of the anchored disks", mm(x, 1)));
+    }
+    out.push_str("<table class=headline>");
+    for (k, x) in rows {
+        let _ = write!(
+            out,
+            "<tr><td>{}</td><td class=n>{}</td></tr>",
+            esc(k),
+            esc(&x)
+        );
+    }
+    out.push_str("</table>");
+}
+
 /// A two-column table of a JSON object's fields.
 pub fn json_table(out: &mut String, v: &serde_json::Value) {
     out.push_str("<table><tr><th>field</th><th>value</th></tr>");
@@ -108,6 +184,8 @@ pub fn run_report(data: &RunData, items: &[Item<'_>]) -> String {
         esc(&s.description)
     );
     o.push_str("<h2>Summary</h2>");
+    headline(&mut o, &data.summary);
+    o.push_str("<h3>Every summary field</h3>");
     json_table(&mut o, &data.summary);
     o.push_str("<h2>Robot</h2><table><tr><th>section</th><th>tendon radius (m)</th><th>link length (m)</th><th>body radius (m)</th><th>tendon range (m)</th><th>links</th></tr>");
     for (k, sec) in s.model.sections.iter().enumerate() {
