@@ -614,3 +614,25 @@ fn the_reserved_tendon_force_limit_is_refused() {
         "{err}"
     );
 }
+
+/// Issue 16: `run --seeds N` averages estimator metrics; on a scene without
+/// estimators it would run N seeds and report one, so it is bad input.
+#[test]
+fn run_seeds_without_estimators_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = kresling(&[
+        "run",
+        "scenes/climb-straight.toml",
+        "--seeds",
+        "3",
+        "--quiet",
+        "--no-render",
+        "--out",
+        s(dir.path()),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--seeds 3") && err.contains("no [imu] or [estimators]"),
+        "{err}"
+    );
+}

@@ -543,3 +543,42 @@ fn sigkill_at_any_point_then_resume_gives_the_uninterrupted_files() {
     // some kills fell mid-sweep, with finished rows only in a part file
     assert!(kept_rows > 0, "no kill left rows in a part file");
 }
+
+/// Issue 15: sweeps run the dynamic model, and `--vary contact.friction`
+/// gives the outcome against friction: the robot falls below the threshold
+/// (μ* ≈ 0.09) and holds above it.
+#[test]
+fn a_friction_sweep_with_the_dynamic_model_falls_below_the_threshold() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join("mu");
+    ok(&[
+        "sweep",
+        "tests/data/sweep-dynamic.toml",
+        "--seeds",
+        "1",
+        "--vary",
+        "contact.friction=0.04,0.5",
+        "--jobs",
+        "2",
+        "--quiet",
+        "--no-plots",
+        "--out",
+        s(&d),
+    ]);
+    let csv = text(&d.join("sweep.csv"));
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name} in {head:?}"))
+    };
+    let (mu, fell) = (col("contact.friction"), col("fell"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for r in &rows {
+        let m: f64 = r[mu].parse().unwrap();
+        let want = if m < 0.09 { "true" } else { "false" };
+        assert_eq!(r[fell], want, "μ = {m}: {csv}");
+    }
+}

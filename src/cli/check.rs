@@ -11,7 +11,7 @@ use kresling::sensors::imu::ImuModel;
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// Model or scene file (TOML) to validate.
+    /// Robot model, IMU model or scene file (TOML) to validate.
     file: PathBuf,
 }
 

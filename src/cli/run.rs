@@ -53,7 +53,8 @@ pub struct RunArgs {
     no_render: bool,
     /// Write the batch smoother's factor graph (variables with initial
     /// values, factors with measurements, noise and kernels, optimised
-    /// values) to FILE as JSON (first seed; schema in the README).
+    /// values) to FILE as JSON (first seed; the README summarises the schema, the
+    /// module docs of `estimation::smoother::export` give it in full).
     #[arg(long, value_name = "FILE")]
     export_graph: Option<PathBuf>,
 }
@@ -150,6 +151,14 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     super::writable_out(&dir)?;
+    if a.seeds > 1 && scene.imu.is_none() && scene.estimators.is_none() {
+        return Err(super::BadInput(format!(
+            "--seeds {}: {} has no [imu] or [estimators] section, so there are no estimator metrics to average over seeds (the summary would be the first seed's); use `kresling sweep --seeds N` for a Monte Carlo sweep",
+            a.seeds,
+            a.scene.display()
+        ))
+        .into());
+    }
     if a.export_graph.is_some() && scene.imu.is_none() && scene.estimators.is_none() {
         return Err(super::BadInput(format!(
             "--export-graph: {} has no [imu] or [estimators] section, so no smoother runs",
