@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::{Chart, build, disk_heights, height_at, labels, line_key, mesh, pic, range};
+use super::{Chart, build, clipped, disk_heights, height_at, labels, line_key, mesh, pic, range};
 use crate::locomotion::gait::End;
 use crate::render::data::RunData;
 use crate::render::font::{self, Area, de, rgb};
@@ -90,7 +90,7 @@ fn draw_heights<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, sets: &[Set]) -> Result<(
                 .map_err(de)?
         } else {
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), st))
+                .draw_series(clipped(chart, pts.iter().copied(), st))
                 .map_err(de)?
         };
         let dashed = *dashed;
@@ -149,7 +149,7 @@ fn difference_panel(
     let mut c2 = build(area, (0.0, xmax), dy, "")?;
     mesh(&mut c2, "sample", "difference (mm)")?;
     let st = RGBColor(60, 60, 70).stroke_width(2);
-    c2.draw_series(LineSeries::new(diff.iter().copied(), st))
+    c2.draw_series(clipped(&c2, diff.iter().copied(), st))
         .map_err(de)?
         .label("largest end-disk position difference, analytic − physics")
         .legend(line_key(st));

@@ -4,7 +4,7 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
-use super::{build, labels, line_key, mesh, mesh_look, pic, range, sample_desc, x_range};
+use super::{build, clipped, labels, line_key, mesh, mesh_look, pic, range, sample_desc, x_range};
 use crate::render::data::{EstimateRow, RunData};
 use crate::render::font::{self, de, rgb, text};
 use crate::render::scene3d::{C_EST, TITLE_BAND, estimator_names};
@@ -95,7 +95,7 @@ pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                     .collect();
                 let st = c.stroke_width(2);
                 chart
-                    .draw_series(LineSeries::new(line, st))
+                    .draw_series(clipped(&chart, line, st))
                     .map_err(de)?
                     .label(if has_band {
                         format!("{} (band: 3σ)", names[k])

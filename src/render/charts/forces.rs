@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::height::shade_spans;
-use super::{Chart, build, mesh_look, pic, sample_desc, whole, x_range};
+use super::{Chart, build, clipped, mesh_look, pic, sample_desc, whole, x_range};
 use crate::render::data::{ForceRow, RunData, body_ends};
 use crate::render::draw3d::Rgb;
 use crate::render::font::{self, Key, de, rgb, text};
@@ -207,7 +207,7 @@ fn draw_lines<'a, 'b: 'a>(
                     .map_err(de)?;
             } else {
                 chart
-                    .draw_series(LineSeries::new(r.iter().copied(), st))
+                    .draw_series(clipped(chart, r.iter().copied(), st))
                     .map_err(de)?;
             }
         }

@@ -3,7 +3,9 @@
 
 use plotters::prelude::*;
 
-use super::{Chart, build, disk_heights, labels, line_key, mesh, pic, range, sample_desc, x_range};
+use super::{
+    Chart, build, clipped, disk_heights, labels, line_key, mesh, pic, range, sample_desc, x_range,
+};
 use crate::locomotion::gait::End;
 use crate::render::data::RunData;
 use crate::render::font::{self, de, rgb};
@@ -86,7 +88,7 @@ pub fn height(data: &RunData) -> Result<Pic, RenderError> {
         for (pts, c, name) in [(&hb, C_BOTTOM, "bottom disk"), (&ht, C_TOP, "top disk")] {
             let st = rgb(c).stroke_width(2);
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), st))
+                .draw_series(clipped(&chart, pts.iter().copied(), st))
                 .map_err(de)?
                 .label(name)
                 .legend(line_key(st));

@@ -122,6 +122,72 @@ fn sample_desc(data: &RunData) -> String {
     format!("sample (Δt = {} s)", data.scene.gait.sample_period)
 }
 
+/// A polyline as separate segments clipped to the chart's plotting area
+/// inset by half the stroke width, so that no stroke leaves the frame.
+///
+/// plotters clips neither paths nor their thick joins, and it miters the
+/// joins of a thick path: at a sharp spike the miter overshoots the data
+/// by many pixels. Drawing segments (no joins) clipped in data
+/// coordinates (Liang–Barsky against the inset rectangle) keeps every
+/// pixel inside the frame.
+fn clipped(
+    chart: &Chart<'_, '_>,
+    pts: impl IntoIterator<Item = (f64, f64)>,
+    st: ShapeStyle,
+) -> Vec<PathElement<(f64, f64)>> {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let half = 0.5 * st.stroke_width.max(1) as f64 + 0.5;
+    let ix = (xr.end - xr.start) / (px.end - px.start).max(1) as f64 * half;
+    let iy = (yr.end - yr.start) / (py.end - py.start).max(1) as f64 * half;
+    let (x0, x1, y0, y1) = (xr.start + ix, xr.end - ix, yr.start + iy, yr.end - iy);
+    let pts: Vec<(f64, f64)> = pts.into_iter().collect();
+    pts.windows(2)
+        .filter_map(|w| clip_segment(w[0], w[1], (x0, x1, y0, y1)))
+        .map(|(a, b)| PathElement::new(vec![a, b], st))
+        .collect()
+}
+
+/// Liang–Barsky: the part of the segment a→b inside the rectangle
+/// `(x0, x1, y0, y1)`, if any.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x0),
+        (dx, x1 - a.0),
+        (-dy, a.1 - y0),
+        (dy, y1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
 /// A short line legend key at `(x, y)`.
 fn line_key(st: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
     move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], st)
@@ -144,4 +210,80 @@ fn disk_heights(data: &RunData, end: End) -> Vec<(f64, f64)> {
             (r.sample as f64, height_at(data, q))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod clip_tests {
+    use super::*;
+
+    /// Reddish pixels of `p` outside the pixel rectangle `(xs, ys)`.
+    fn outside(p: &Pic, xs: &std::ops::Range<i32>, ys: &std::ops::Range<i32>) -> usize {
+        let mut n = 0;
+        for y in 0..p.h as i32 {
+            for x in 0..p.w as i32 {
+                let i = ((y as u32 * p.w + x as u32) * 3) as usize;
+                let (r, g, b) = (p.rgb[i], p.rgb[i + 1], p.rgb[i + 2]);
+                let red = r > 150 && g < 110 && b < 110;
+                if red && !(xs.contains(&x) && ys.contains(&y)) {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    /// A spiky series between the y range's limits, drawn 2 px wide: with
+    /// plotters' own `LineSeries` its mitred joins leave the plot frame;
+    /// [`clipped`] keeps every pixel inside it (issue 16, "Drawing").
+    #[test]
+    fn strokes_stay_inside_the_plot_frame() {
+        let red = RGBColor(230, 0, 0);
+        let pts: Vec<(f64, f64)> = (0..120)
+            .map(|i| (i as f64, if i % 2 == 0 { 0.0 } else { 1.0 }))
+            .collect();
+        let draw = |clip: bool| {
+            let mut rect = None;
+            let p = pic(480, 320, |area| {
+                let mut chart = build(area, (0.0, 119.0), (0.0, 1.0), "")?;
+                rect = Some(chart.plotting_area().get_pixel_range());
+                let st = red.stroke_width(2);
+                if clip {
+                    chart.draw_series(clipped(&chart, pts.iter().copied(), st))
+                } else {
+                    chart.draw_series(LineSeries::new(pts.iter().copied(), st))
+                }
+                .map_err(de)?;
+                Ok(())
+            })
+            .unwrap();
+            let (xs, ys) = rect.unwrap();
+            outside(&p, &xs, &ys)
+        };
+        let unclipped = draw(false);
+        assert!(
+            unclipped > 0,
+            "plotters' LineSeries stayed inside: the test shows nothing"
+        );
+        assert_eq!(
+            draw(true),
+            0,
+            "clipped strokes left the frame ({unclipped} px without clipping)"
+        );
+    }
+
+    #[test]
+    fn liang_barsky_clips_to_the_rectangle() {
+        let r = (0.0, 1.0, 0.0, 1.0);
+        assert_eq!(
+            clip_segment((-1.0, 0.5), (2.0, 0.5), r),
+            Some(((0.0, 0.5), (1.0, 0.5)))
+        );
+        assert_eq!(
+            clip_segment((0.2, 0.2), (0.8, 0.8), r),
+            Some(((0.2, 0.2), (0.8, 0.8)))
+        );
+        assert_eq!(clip_segment((2.0, 2.0), (3.0, 3.0), r), None);
+        assert_eq!(clip_segment((0.5, -1.0), (0.5, -0.5), r), None);
+        assert_eq!(clip_segment((f64::NAN, 0.0), (0.5, 0.5), r), None);
+    }
 }

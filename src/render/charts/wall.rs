@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::{
-    Chart, build, labels, line_key, mesh, mesh_look, pic, range, sample_desc, whole, x_range,
+    Chart, build, clipped, labels, line_key, mesh, mesh_look, pic, range, sample_desc, whole,
+    x_range,
 };
 use crate::render::data::RunData;
 use crate::render::font::{self, Area, de, rgb, text};
@@ -88,7 +89,7 @@ pub fn clearance(data: &RunData) -> Result<Pic, RenderError> {
         .to_string();
     let note = if model == "physics" {
         format!(
-            "physics contact: distances beyond the prediction distance ({} mm) are reported at it",
+            "physics contact: exact within the prediction distance ({} mm), a lower bound beyond it",
             data.scene.contact.prediction_distance * 1000.0
         )
     } else {
@@ -121,7 +122,7 @@ pub fn clearance(data: &RunData) -> Result<Pic, RenderError> {
         for (g, pts) in series.iter().enumerate() {
             let st = rgb(GROUP_COLORS[g % GROUP_COLORS.len()]).stroke_width(2);
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), st))
+                .draw_series(clipped(&chart, pts.iter().copied(), st))
                 .map_err(de)?
                 .label(names[g].clone())
                 .legend(line_key(st));
