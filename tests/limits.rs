@@ -46,6 +46,18 @@ fn fk_samples(k: &str) -> (i32, String, String) {
     ])
 }
 
+/// A shipped scene's text with its robot path made absolute, so that a
+/// variant written into a temp folder still finds the model.
+fn shipped_scene_text(scene: &str) -> String {
+    let robot = std::env::current_dir()
+        .unwrap()
+        .join("models/kresling-3.toml");
+    std::fs::read_to_string(scene).unwrap().replace(
+        "\"../models/kresling-3.toml\"",
+        &format!("{:?}", robot.to_str().unwrap()),
+    )
+}
+
 #[test]
 fn fk_huge_samples_exit_2_against_the_backbone_point_limit() {
     // capacity overflow, a 72 GB allocation, and a 3k that wrapped to 2
@@ -417,20 +429,11 @@ fn analytic_contact_on_a_mesh_pipe_is_bad_input_said_once() {
 #[test]
 fn a_robot_outside_the_pipe_length_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scenes/climb-straight.toml").unwrap();
-    let robot = std::env::current_dir()
-        .unwrap()
-        .join("models/kresling-3.toml");
-    let text = text
-        .replace(
-            "\"../models/kresling-3.toml\"",
-            &format!("{:?}", robot.to_str().unwrap()),
-        )
-        .replacen(
-            "position = [0.0, 0.0, 0.0]",
-            "position = [0.0, 0.0, 5.0]",
-            1,
-        );
+    let text = shipped_scene_text("scenes/climb-straight.toml").replacen(
+        "position = [0.0, 0.0, 0.0]",
+        "position = [0.0, 0.0, 5.0]",
+        1,
+    );
     assert!(
         text.contains("position = [0.0, 0.0, 5.0]"),
         "scene layout changed"
@@ -461,16 +464,11 @@ fn a_robot_outside_the_pipe_length_is_refused() {
 #[test]
 fn check_validates_mesh_files_and_their_fit() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scenes/climb-mesh.toml").unwrap();
-    let robot = std::env::current_dir()
-        .unwrap()
-        .join("models/kresling-3.toml");
+    let text = shipped_scene_text("scenes/climb-mesh.toml");
     let scene_with = |obj: &Path, name: &str| {
         let mut out = String::new();
         for line in text.lines() {
-            let l = if line.starts_with("robot") {
-                format!("robot = {:?}", robot.to_str().unwrap())
-            } else if line.starts_with("file") {
+            let l = if line.starts_with("file") {
                 format!("file = {:?}", obj.to_str().unwrap())
             } else {
                 line.to_string()
@@ -536,16 +534,8 @@ fn messages_blame_the_flag_or_field_that_is_wrong() {
     );
     assert!(!err.contains("estimators.run"), "{err}");
     // a missing pipe.kind is the one problem of the [pipe] table
-    let text = std::fs::read_to_string("scenes/climb-straight.toml").unwrap();
-    let robot = std::env::current_dir()
-        .unwrap()
-        .join("models/kresling-3.toml");
-    let text = text
-        .replace(
-            "\"../models/kresling-3.toml\"",
-            &format!("{:?}", robot.to_str().unwrap()),
-        )
-        .replacen("kind = \"straight\"", "", 1);
+    let text =
+        shipped_scene_text("scenes/climb-straight.toml").replacen("kind = \"straight\"", "", 1);
     let p = dir.path().join("nokind.toml");
     std::fs::write(&p, text).unwrap();
     let (code, _, err) = kresling(&["check", s(&p)]);
@@ -565,14 +555,7 @@ fn messages_blame_the_flag_or_field_that_is_wrong() {
 #[test]
 fn bent_pipe_problems_use_the_scene_keys() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scenes/climb-elbow.toml").unwrap();
-    let robot = std::env::current_dir()
-        .unwrap()
-        .join("models/kresling-3.toml");
-    let text = text.replace(
-        "\"../models/kresling-3.toml\"",
-        &format!("{:?}", robot.to_str().unwrap()),
-    );
+    let text = shipped_scene_text("scenes/climb-elbow.toml");
     for (from, to, want, not) in [
         (
             "bend_radius = 0.3",

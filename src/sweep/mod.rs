@@ -356,38 +356,11 @@ pub fn summarise(
     Ok(st)
 }
 
-/// Remove temp files that killed sweeps left in `dir` (names
-/// `.sweep….<pid>….tmp` whose process is gone; Linux only, where `/proc`
-/// tells).
-fn clean_stale(dir: &Path, keep: &[PathBuf]) {
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        // `.sweep-rows.<pid>.tmp`, `.sweep-init.<pid>.tmp` and the atomic
-        // writer's `.<file>.<pid>.part.tmp` of those and of the sweep's files
-        let ours = name.starts_with('.') && name.trim_start_matches('.').starts_with("sweep");
-        if !(ours && name.ends_with(".tmp")) || keep.contains(&e.path()) {
-            continue;
-        }
-        let pid = name
-            .split('.')
-            .find(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()));
-        if let Some(pid) = pid
-            && !Path::new("/proc").join(pid).exists()
-        {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
-}
-
-/// The part files in `dir` that killed sweeps left (`.sweep-rows.<pid>.tmp`
-/// of a process that is gone; Linux only, where `/proc` tells), sorted.
-fn stale_parts(dir: &Path) -> Vec<PathBuf> {
+/// The sweep temp files in `dir` that dead processes left, sorted:
+/// `.sweep-rows.<pid>.tmp`, `.sweep-init.<pid>.tmp` and the atomic writer's
+/// `.<file>.<pid>.part.tmp` of those and of the sweep's files, whose `<pid>`
+/// is gone (Linux only, where `/proc` tells; elsewhere none).
+fn dead_temps(dir: &Path) -> Vec<PathBuf> {
     if !Path::new("/proc/self").exists() {
         return Vec::new();
     }
@@ -396,15 +369,37 @@ fn stale_parts(dir: &Path) -> Vec<PathBuf> {
     };
     let mut out: Vec<PathBuf> = entries
         .flatten()
-        .filter_map(|e| {
+        .filter(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
-            let pid = name.strip_prefix(".sweep-rows.")?.strip_suffix(".tmp")?;
-            (pid.chars().all(|c| c.is_ascii_digit()) && !Path::new("/proc").join(pid).exists())
-                .then(|| e.path())
+            let ours = name.starts_with('.') && name.trim_start_matches('.').starts_with("sweep");
+            let pid = name
+                .split('.')
+                .find(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()));
+            ours && name.ends_with(".tmp")
+                && pid.is_some_and(|pid| !Path::new("/proc").join(pid).exists())
         })
+        .map(|e| e.path())
         .collect();
     out.sort();
     out
+}
+
+/// Remove the temp files that killed sweeps left in `dir`, but `keep`.
+fn clean_stale(dir: &Path, keep: &[PathBuf]) {
+    for p in dead_temps(dir).iter().filter(|p| !keep.contains(p)) {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+/// The part files in `dir` that killed sweeps left (`.sweep-rows.<pid>.tmp`).
+fn stale_parts(dir: &Path) -> Vec<PathBuf> {
+    dead_temps(dir)
+        .into_iter()
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(".sweep-rows."))
+        })
+        .collect()
 }
 
 /// The finished runs of a killed sweep's part file. A kill in the middle of

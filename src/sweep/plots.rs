@@ -347,18 +347,7 @@ mod tests {
              1,1,0.03,0.2,12,ok,\n",
         )
         .unwrap();
-        let plan = Plan {
-            scene: "s".into(),
-            scene_file: "s.toml".into(),
-            inputs_hash: String::new(),
-            contact: "analytic".into(),
-            seeds: crate::sweep::Seeds { first: 1, count: 1 },
-            vary: vec![crate::sweep::Vary {
-                field: "pipe.radius".into(),
-                values: vec![0.02, 0.03],
-                integer: false,
-            }],
-        };
+        let plan = super::super::stats::radius_plan(1);
         let data = super::super::stats::load(&p, &plan).unwrap();
         let files = draw(dir.path(), &plan, &data).unwrap();
         let names: Vec<String> = files

@@ -456,6 +456,26 @@ pub fn read_header(path: &Path) -> Result<Header, SweepError> {
     })
 }
 
+/// A test plan: `seeds` seeds from 1 × `pipe.radius` ∈ {0.02, 0.03}.
+#[cfg(test)]
+pub(super) fn radius_plan(seeds: u64) -> Plan {
+    Plan {
+        scene: "s".into(),
+        scene_file: "s.toml".into(),
+        inputs_hash: String::new(),
+        contact: "analytic".into(),
+        seeds: crate::sweep::Seeds {
+            first: 1,
+            count: seeds,
+        },
+        vary: vec![crate::sweep::Vary {
+            field: "pipe.radius".into(),
+            values: vec![0.02, 0.03],
+            integer: false,
+        }],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -486,18 +506,7 @@ mod tests {
              3,2,0.03,-0.1,0.92,0.002,false,ok,\n",
         )
         .unwrap();
-        let plan = Plan {
-            scene: "s".into(),
-            scene_file: "s.toml".into(),
-            inputs_hash: String::new(),
-            contact: "analytic".into(),
-            seeds: crate::sweep::Seeds { first: 1, count: 2 },
-            vary: vec![crate::sweep::Vary {
-                field: "pipe.radius".into(),
-                values: vec![0.02, 0.03],
-                integer: false,
-            }],
-        };
+        let plan = radius_plan(2);
         let data = load(&p, &plan).unwrap();
         assert_eq!(data.vary[0], vec![0.02, 0.03, 0.02, 0.03]);
         let st = compute(&plan, None, &data);
@@ -526,18 +535,7 @@ mod tests {
              1,1,0.03,0.2,,0.5,ok,\n",
         )
         .unwrap();
-        let plan = Plan {
-            scene: "s".into(),
-            scene_file: "s.toml".into(),
-            inputs_hash: String::new(),
-            contact: "analytic".into(),
-            seeds: crate::sweep::Seeds { first: 1, count: 1 },
-            vary: vec![crate::sweep::Vary {
-                field: "pipe.radius".into(),
-                values: vec![0.02, 0.03],
-                integer: false,
-            }],
-        };
+        let plan = radius_plan(1);
         let data = load(&p, &plan).unwrap();
         let st = compute(&plan, None, &data);
         assert!(
