@@ -483,7 +483,10 @@ fn sigkill_at_any_point_then_resume_gives_the_uninterrupted_files() {
         t0.elapsed()
     };
     let mut kept_rows = 0;
-    for k in 0..8u32 {
+    // kills at eighths of the sweep's time, then (k = 8) one as soon as the
+    // part file holds a finished row, so that one kill always falls
+    // mid-sweep however loaded the machine is
+    for k in 0..9u32 {
         let d = tmp.path().join(format!("k{k}"));
         let mut child = cli::command()
             .args(args(&d))
@@ -491,7 +494,29 @@ fn sigkill_at_any_point_then_resume_gives_the_uninterrupted_files() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(t_full * k / 8);
+        if k < 8 {
+            std::thread::sleep(t_full * k / 8);
+        } else {
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(30) {
+                let rows = std::fs::read_dir(&d)
+                    .into_iter()
+                    .flatten()
+                    .flatten()
+                    .filter(|e| e.file_name().to_string_lossy().starts_with(".sweep-rows"))
+                    .map(|e| {
+                        std::fs::read_to_string(e.path())
+                            .unwrap_or_default()
+                            .matches('\n')
+                            .count()
+                    })
+                    .sum::<usize>();
+                if rows > 0 {
+                    break;
+                }
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
         // the runs the killed sweep finished: sweep.csv's rows and the
