@@ -1,10 +1,10 @@
-//! The rapier side of the dynamic model: the [`PrbChain`] as one multibody
+//! The rapier side of the dynamic model: the [`PrbChain`] as one multibody per section
 //! of dynamic rigid bodies inside a static wall mesh, with gravity, the
 //! joint springs pulling toward the PCC targets, and Coulomb friction.
 //!
 //! # Configuration (rapier3d-f64 0.36)
-//! * **One multibody, free root.** Reduced coordinates: the joints cannot
-//!   drift apart, and rapier integrates the joint springs **implicitly**
+//! * **One multibody per section, free roots.** Reduced coordinates: the
+//!   joints cannot drift apart, and rapier integrates the joint springs **implicitly**
 //!   (`MultibodyJoint::set_spring`: backward Euler, `dt²·k` on the mass
 //!   matrix diagonal), so a stiff spring on a light link is stable at any
 //!   step. Impulse joints with position motors were tried first: their
@@ -12,6 +12,26 @@
 //!   static cantilever deflection came out 2–5× off beam theory, depending
 //!   on the iteration count), so they are not used. The joint damping is
 //!   the multibody's per-coordinate viscous damping (also implicit).
+//! * **Cut at the rigid links.** Every rigid link that carries a next
+//!   section is two coincident bodies, each with half its mass and inertia:
+//!   the link itself (the last body of its section's multibody, with the
+//!   collider) and a twin without collider, the root of the next section's
+//!   multibody, joined by a fixed impulse joint (rapier's default joint
+//!   softness, 10⁶ Hz). rapier rebuilds and factorises each multibody's
+//!   dense mass matrix at every substep, at a cost of about links × dofs²:
+//!   one 66-dof multibody for kresling-3 cost 2.6 ms per 5 ms step, three
+//!   of 25 dofs cost 0.73 ms. The cut joints add about 0.5 % to the
+//!   cantilever's tip deflection (0.34 % → 0.82 % error at 4 links per
+//!   section; neither their softness, 10⁵–10⁸ Hz, nor warm-starting them
+//!   changed it). Cutting inside the sections too (a twin every second or
+//!   third chord) changed the outcome (no anchor switched) and was not
+//!   faster. Locking the twist (two free rotations per joint) is not
+//!   possible: rapier's multibody joint leaves two free angular axes
+//!   unimplemented (`todo!()` in `MultibodyJoint::integrate`).
+//! * **Undamped roots.** rapier damps every free angular coordinate of a
+//!   multibody by 0.1 N·m·s/rad by default, the free root's too, which held
+//!   the robot's turn against the world; every coordinate starts undamped,
+//!   and only the joint damping below is set.
 //! * **Bodies never sleep** (`can_sleep(false)`): a resting robot would
 //!   otherwise freeze, and a sleeping body does not feel its targets move.
 //! * **Link–link contacts are off** (collision groups: links only meet the
@@ -32,16 +52,18 @@
 //!   path makes a manifold for every facet within the prediction distance:
 //!   a 16 mm link against a 17.5 mm pipe is within 1 mm of about ten facets,
 //!   and each contact row costs the multibody a dense solve.
-//! * **Solver**: `num_solver_iterations` substeps (default 2; the multibody
-//!   mass matrix is rebuilt and factorised at every substep, the dominant
-//!   cost; with 1 substep at 5 ms a snug single-section anchor did not hold), `num_internal_pgs_iterations` Gauss–Seidel sweeps per substep for
+//! * **Solver**: `num_solver_iterations` substeps (default 4; the multibody
+//!   mass matrices are rebuilt and factorised at every substep, the dominant
+//!   cost; with 1 substep at 5 ms a snug single-section anchor did not hold,
+//!   with 3 the earthworm gait slipped 7× more), `num_internal_pgs_iterations`
+//!   Gauss–Seidel sweeps per substep for
 //!   the contacts (default 1: more sweeps made a body at 97 % of the
 //!   friction limit creep down a slope, `tests/dynamic.rs`).
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::dynamics::{
-    FrictionModel, GenericJointBuilder, IntegrationParameters, JointAxesMask, MultibodyJointHandle,
-    RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
+    FixedJointBuilder, FrictionModel, GenericJointBuilder, IntegrationParameters, JointAxesMask,
+    MultibodyJointHandle, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
 };
 use rapier3d_f64::geometry::{
     ColliderBuilder, ColliderHandle, Group, InteractionGroups, NarrowPhase,
@@ -52,7 +74,7 @@ use rapier3d_f64::pipeline::PhysicsWorld;
 
 use super::super::ManifoldKernel;
 use super::super::wall::WallDispatcher;
-use super::chain::{JointTarget, PrbChain};
+use super::chain::{JointTarget, LinkKind, PrbChain};
 use crate::geometry::pipe::TriMesh;
 
 /// Settings of the dynamic world.
@@ -250,41 +272,7 @@ impl DynamicWorld {
             None => ColliderHandle::invalid(),
         };
         let poses = chain.poses(base, targets);
-        let mut bodies = Vec::with_capacity(chain.links.len());
-        for (l, p) in chain.links.iter().zip(&poses) {
-            let mp = MassProperties::new(v_to(&l.com), l.mass, v_to(&l.inertia));
-            let rb = RigidBodyBuilder::dynamic()
-                .pose(pose_to(p))
-                .can_sleep(false)
-                .additional_mass_properties(mp)
-                .build();
-            let handle = world.bodies.insert(rb);
-            let groups = InteractionGroups::new(LINKS, WALL, Default::default());
-            // Spheres are capsules of zero length: the wall dispatcher's
-            // exact kernels handle capsules.
-            let end = Vector::new(0.0, 0.0, l.length);
-            let shapes = vec![ColliderBuilder::capsule_from_endpoints(
-                Vector::ZERO,
-                end,
-                l.radius,
-            )];
-            // The top disk's sphere is the capsule's own far cap (same
-            // radius): a second collider there would count its contact twice.
-            let colliders = shapes
-                .into_iter()
-                .map(|b| {
-                    let c = b
-                        .density(0.0)
-                        .friction(opts.friction)
-                        .collision_groups(groups)
-                        .build();
-                    world
-                        .colliders
-                        .insert_with_parent(c, handle, &mut world.bodies)
-                })
-                .collect();
-            bodies.push(Body { handle, colliders });
-        }
+        let (bodies, twins) = insert_bodies(&mut world, &chain, &poses, opts);
         let mut joints = Vec::with_capacity(chain.joints.len());
         for j in &chain.joints {
             let locked = if j.axial {
@@ -298,7 +286,12 @@ impl DynamicWorld {
                 .contacts_enabled(false);
             let h = world
                 .multibody_joints
-                .insert(bodies[j.parent].handle, bodies[j.child].handle, g, true)
+                .insert(
+                    twins[j.parent].unwrap_or(bodies[j.parent].handle),
+                    bodies[j.child].handle,
+                    g,
+                    true,
+                )
                 .expect("a chain joint closes no loop");
             joints.push(h);
         }
@@ -332,6 +325,17 @@ impl DynamicWorld {
     /// rapier's order, the free translations then the three rotations).
     fn set_springs_and_damping(&mut self, targets: &[JointTarget]) {
         self.set_targets(targets);
+        // rapier damps a multibody's free angular coordinates by 0.1 N·m·s/rad
+        // by default, the free root's too: that would hold a root's turn
+        // against the world. Every coordinate starts undamped.
+        for h in &self.joints {
+            let (mb, _) = self
+                .world
+                .multibody_joints
+                .get_mut(*h)
+                .expect("the joint exists");
+            mb.damping_mut().fill(0.0);
+        }
         for (h, j) in self.joints.iter().zip(&self.chain.joints) {
             let (mb, id) = self
                 .world
@@ -372,28 +376,24 @@ impl DynamicWorld {
     /// Put the chain in the shape of `targets` (generalized coordinates =
     /// the targets, from the straight chain), root where it was built.
     fn place(&mut self, targets: &[JointTarget]) {
-        let Some(&h0) = self.joints.first() else {
-            return;
-        };
-        let starts: Vec<usize> = self
-            .joints
-            .iter()
-            .map(|h| {
-                let (mb, id) = self
-                    .world
-                    .multibody_joints
-                    .get(*h)
-                    .expect("the joint exists");
-                mb.link(id).expect("the link exists").assembly_id()
-            })
-            .collect();
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get_mut(h0)
-            .expect("the joint exists");
-        let mut disp = vec![0.0; mb.ndofs()];
-        for ((j, t), &a0) in self.chain.joints.iter().zip(targets).zip(&starts) {
+        // One displacement vector per multibody (keyed by its root body).
+        let mut disps: Vec<(RigidBodyHandle, MultibodyJointHandle, Vec<f64>)> = Vec::new();
+        for ((h, j), t) in self.joints.iter().zip(&self.chain.joints).zip(targets) {
+            let (mb, id) = self
+                .world
+                .multibody_joints
+                .get(*h)
+                .expect("the joint exists");
+            let root = mb.root().rigid_body_handle();
+            let a0 = mb.link(id).expect("the link exists").assembly_id();
+            let k = match disps.iter().position(|d| d.0 == root) {
+                Some(k) => k,
+                None => {
+                    disps.push((root, *h, vec![0.0; mb.ndofs()]));
+                    disps.len() - 1
+                }
+            };
+            let disp = &mut disps[k].2;
             let mut i = a0;
             if j.axial {
                 disp[i] = t.axial;
@@ -403,9 +403,16 @@ impl DynamicWorld {
             disp[i + 1] = t.rotation.y;
             disp[i + 2] = t.rotation.z;
         }
-        mb.apply_displacements(&disp);
-        mb.forward_kinematics(&self.world.bodies, true);
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        for (_, h, disp) in disps {
+            let (mb, _) = self
+                .world
+                .multibody_joints
+                .get_mut(h)
+                .expect("the joint exists");
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&self.world.bodies, true);
+            mb.update_rigid_bodies(&mut self.world.bodies, true);
+        }
     }
 
     /// Hold the root body (the bottom disk) fixed in the world: a clamp, for
@@ -551,6 +558,79 @@ impl DynamicWorld {
             });
         }
     }
+}
+
+/// Insert the chain's bodies and their colliders into `world` at `poses`,
+/// cutting it into one multibody per section: each cut rigid link gets a
+/// twin (`twins[i]`), fixed to it by an impulse joint (see the module docs).
+fn insert_bodies(
+    world: &mut PhysicsWorld,
+    chain: &PrbChain,
+    poses: &[Isometry3<f64>],
+    opts: &DynamicOptions,
+) -> (Vec<Body>, Vec<Option<RigidBodyHandle>>) {
+    let mut bodies = Vec::with_capacity(chain.links.len());
+    // The chain is cut into one multibody per section at every rigid link
+    // that has a child joint (see the module docs).
+    let cut: Vec<bool> = (0..chain.links.len())
+        .map(|i| {
+            matches!(chain.links[i].kind, LinkKind::Rigid { .. })
+                && chain.joints.iter().any(|j| j.parent == i)
+        })
+        .collect();
+    let mut twins = vec![None; chain.links.len()];
+    for (i, (l, p)) in chain.links.iter().zip(poses).enumerate() {
+        // A cut rigid link's mass is shared half and half with its twin.
+        let share = if cut[i] { 0.5 } else { 1.0 };
+        let mp = MassProperties::new(v_to(&l.com), share * l.mass, v_to(&(share * l.inertia)));
+        let rb = RigidBodyBuilder::dynamic()
+            .pose(pose_to(p))
+            .can_sleep(false)
+            .additional_mass_properties(mp)
+            .build();
+        let handle = world.bodies.insert(rb);
+        if cut[i] {
+            let twin = RigidBodyBuilder::dynamic()
+                .pose(pose_to(p))
+                .can_sleep(false)
+                .additional_mass_properties(mp)
+                .build();
+            let th = world.bodies.insert(twin);
+            world.impulse_joints.insert(
+                handle,
+                th,
+                FixedJointBuilder::new().contacts_enabled(false),
+                true,
+            );
+            twins[i] = Some(th);
+        }
+        let groups = InteractionGroups::new(LINKS, WALL, Default::default());
+        // Spheres are capsules of zero length: the wall dispatcher's
+        // exact kernels handle capsules.
+        let end = Vector::new(0.0, 0.0, l.length);
+        let shapes = vec![ColliderBuilder::capsule_from_endpoints(
+            Vector::ZERO,
+            end,
+            l.radius,
+        )];
+        // The top disk's sphere is the capsule's own far cap (same
+        // radius): a second collider there would count its contact twice.
+        let colliders = shapes
+            .into_iter()
+            .map(|b| {
+                let c = b
+                    .density(0.0)
+                    .friction(opts.friction)
+                    .collision_groups(groups)
+                    .build();
+                world
+                    .colliders
+                    .insert_with_parent(c, handle, &mut world.bodies)
+            })
+            .collect();
+        bodies.push(Body { handle, colliders });
+    }
+    (bodies, twins)
 }
 
 /// Rapier's integration parameters for the options.
