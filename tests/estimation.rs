@@ -490,3 +490,61 @@ fn the_shipped_imu_models_load_and_name_their_source() {
         );
     }
 }
+
+/// `run --estimators LIST` runs only those estimators, records the choice in
+/// the run's scene copy (so `render` redraws the same run), and a name that
+/// is not an estimator is blamed on the flag with exit 2.
+#[test]
+fn run_estimators_flag_runs_only_those() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let (code, _, err) = kresling(&[
+        "run",
+        "scenes/estimate-climb.toml",
+        "--estimators",
+        "eskf,ekf",
+        "--quiet",
+        "--no-render",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let names: Vec<&String> = summary["estimators"].as_object().unwrap().keys().collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    assert!(
+        names.iter().all(|n| *n == "ekf" || *n == "eskf"),
+        "{names:?}"
+    );
+    let est = std::fs::read_to_string(out.join("estimates.csv")).unwrap();
+    let kinds: std::collections::BTreeSet<&str> = est
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap())
+        .collect();
+    assert_eq!(kinds.into_iter().collect::<Vec<_>>(), ["ekf", "eskf"]);
+    let copy = Scene::load(&out.join("inputs").join("scene.toml")).unwrap();
+    let run: Vec<&str> = copy
+        .estimators
+        .unwrap()
+        .run
+        .iter()
+        .map(|k| k.name())
+        .collect();
+    assert_eq!(run, ["ekf", "eskf"], "in output order");
+    let (code, _, err) = kresling(&[
+        "run",
+        "scenes/estimate-climb.toml",
+        "--estimators",
+        "ekf,kalman",
+        "--out",
+        tmp.path().join("bad").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--estimators: \"kalman\" not an estimator"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("bad").exists());
+}

@@ -115,6 +115,108 @@ fn sharded_then_merged_equals_unsharded() {
     assert_eq!(code, 2);
 }
 
+/// sweep-merge refuses, with exit 2 and the file and rule named, folders
+/// that are not sweeps and shards whose rows do not fit their plan.
+#[test]
+fn sweep_merge_checks_folders_and_rows_against_the_plan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good");
+    ok(&[
+        "sweep",
+        SMALL,
+        "--seeds",
+        "2",
+        "--vary",
+        "pipe.radius=0.026,0.027",
+        "--quiet",
+        "--no-plots",
+        "--out",
+        s(&good),
+    ]);
+    let out = tmp.path().join("merged");
+    ok(&["sweep-merge", s(&good), "--out", s(&out), "--no-plots"]);
+    let refused = |dir: &Path, want: &str| {
+        let (code, _, err) = kresling(&["sweep-merge", s(dir), "--out", s(&out), "--no-plots"]);
+        assert_eq!(code, 2, "{}: {err}", dir.display());
+        assert!(
+            err.contains(want),
+            "{}: wanted {want:?} in: {err}",
+            dir.display()
+        );
+    };
+    // not sweep folders
+    refused(&tmp.path().join("missing"), "no such folder");
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    refused(&empty, "not a sweep folder (no sweep.json");
+    refused(&good.join("sweep.csv"), "not a folder");
+    // a copy of the good folder with one file edited
+    let edited = |name: &str, file: &str, edit: &dyn Fn(String) -> String| {
+        let d = tmp.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        for f in ["sweep.csv", "sweep.json", "sweep-timing.csv"] {
+            std::fs::copy(good.join(f), d.join(f)).unwrap();
+        }
+        let t = text(&d.join(file));
+        let t2 = edit(t.clone());
+        assert_ne!(t, t2, "{name}: the edit changed nothing");
+        std::fs::write(d.join(file), t2).unwrap();
+        d
+    };
+    let last_row = |t: String, f: &dyn Fn(&str) -> String| {
+        let mut lines: Vec<String> = t.lines().map(String::from).collect();
+        let l = lines.pop().unwrap();
+        lines.push(f(&l));
+        lines.join("\n") + "\n"
+    };
+    // a run index beyond the plan (4 runs: 0..=3)
+    let d = edited("beyond", "sweep.csv", &|t| {
+        last_row(t, &|l| format!("9{}", &l[l.find(',').unwrap()..]))
+    });
+    refused(&d, "run 9 is not in the plan, which has runs 0 to 3");
+    // a seed the plan does not give that run
+    let d = edited("seed", "sweep.csv", &|t| {
+        last_row(t, &|l| {
+            let mut c: Vec<&str> = l.split(',').collect();
+            c[1] = "77";
+            c.join(",")
+        })
+    });
+    refused(&d, "seed = \"77\", the plan gives seed");
+    // a varied value the plan does not give that run
+    let d = edited("value", "sweep.csv", &|t| {
+        last_row(t, &|l| {
+            let mut c: Vec<&str> = l.split(',').collect();
+            c[2] = "0.03";
+            c.join(",")
+        })
+    });
+    refused(&d, "pipe.radius = \"0.03\", the plan gives");
+    // a renamed status column
+    let d = edited("status", "sweep.csv", &|t| {
+        t.replacen(",status,", ",state,", 1)
+    });
+    refused(&d, "status = \"\" (must be ok or failed");
+    // seed counts the plan cannot have
+    let count = |c: &str| {
+        let c = c.to_string();
+        move |t: String| t.replacen("\"count\": 2", &format!("\"count\": {c}"), 1)
+    };
+    refused(
+        &edited("zero", "sweep.json", &count("0")),
+        "--seeds 0: must be at least 1",
+    );
+    refused(
+        &edited("huge", "sweep.json", &count("18446744073709551615")),
+        "over the limit of 1,000,000 runs",
+    );
+    // a plan of fewer runs than the rows hold
+    refused(
+        &edited("fewer", "sweep.json", &count("1")),
+        "is not in the plan",
+    );
+}
+
 #[test]
 fn one_and_two_jobs_give_identical_files() {
     let tmp = tempfile::tempdir().unwrap();

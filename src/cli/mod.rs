@@ -78,6 +78,29 @@ pub fn message(e: &anyhow::Error) -> String {
     out
 }
 
+/// `--estimators LIST`: every name must be an estimator's (exit 2 naming
+/// the flag, not the scene file, otherwise).
+pub(crate) fn check_estimators(list: &[String]) -> Result<(), BadInput> {
+    let known: Vec<&str> = kresling::estimation::config::Kind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect();
+    let bad: Vec<String> = list
+        .iter()
+        .filter(|n| !known.contains(&n.as_str()))
+        .map(|b| format!("{b:?}"))
+        .collect();
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(BadInput(format!(
+            "--estimators: {} not an estimator (one of {})",
+            bad.join(", "),
+            known.join(", ")
+        )))
+    }
+}
+
 /// Exit code for an error: 2 for bad input, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad = e

@@ -51,6 +51,10 @@ pub struct RunArgs {
     /// Skip the renders (images, GIF, report.html).
     #[arg(long)]
     no_render: bool,
+    /// Run only these estimators (comma-separated: model_only, imu_only,
+    /// ekf, eskf, smoother, fixed_lag), overriding `[estimators] run`.
+    #[arg(long, value_delimiter = ',')]
+    estimators: Option<Vec<String>>,
     /// Write the batch smoother's factor graph (variables with initial
     /// values, factors with measurements, noise and kernels, optimised
     /// values) to FILE as JSON (first seed; the README summarises the schema, the
@@ -123,7 +127,24 @@ fn print_summary(s: &Summary, dir: &Path) {
 
 /// The scene at `path`, its seed replaced by `seed` when given.
 pub(super) fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Scene> {
-    let mut scene = Scene::load(path)?;
+    load_with(path, seed, None)
+}
+
+/// [`load`], with `[estimators] run` replaced by `estimators` when given.
+fn load_with(
+    path: &Path,
+    seed: Option<u64>,
+    estimators: Option<&[String]>,
+) -> anyhow::Result<Scene> {
+    let mut scene = match estimators {
+        None => Scene::load(path)?,
+        Some(list) => {
+            super::check_estimators(list)?;
+            let mut table = kresling::config::input::read_toml(path)?;
+            Scene::override_estimators(&mut table, list);
+            Scene::from_table(path, &table)?
+        }
+    };
     if let Some(s) = seed {
         scene.seed = s;
     }
@@ -131,7 +152,7 @@ pub(super) fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Scene> {
 }
 
 pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    let mut scene = load(&a.scene, a.seed)?;
+    let mut scene = load_with(&a.scene, a.seed, a.estimators.as_deref())?;
     if a.seeds == 0 {
         return Err(super::BadInput("--seeds must be at least 1".into()).into());
     }

@@ -141,26 +141,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         return Err(BadInput("--jobs must be at least 1".into()).into());
     }
     if let Some(list) = &a.estimators {
-        let known: Vec<&str> = kresling::estimation::config::Kind::ALL
-            .iter()
-            .map(|k| k.name())
-            .collect();
-        let bad: Vec<&str> = list
-            .iter()
-            .map(String::as_str)
-            .filter(|n| !known.contains(n))
-            .collect();
-        if !bad.is_empty() {
-            return Err(BadInput(format!(
-                "--estimators: {} not an estimator (one of {})",
-                bad.iter()
-                    .map(|b| format!("{b:?}"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                known.join(", ")
-            ))
-            .into());
-        }
+        super::check_estimators(list)?;
     }
     let opts = sweep::SweepOptions {
         scene: a.scene,

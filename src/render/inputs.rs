@@ -18,8 +18,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RenderError + '_ {
 }
 
 /// Write `dir/inputs/`: the scene file as run (its `robot` and mesh `file`
-/// pointing into `inputs/`, and the name, seed and contact model that were
-/// used, command-line overrides included), the robot model file and the
+/// pointing into `inputs/`, and the name, seed, contact model and
+/// estimators that were used, command-line overrides included), the robot model file and the
 /// mesh file if any.
 pub fn write_inputs(dir: &Path, scene: &Scene) -> Result<(), RenderError> {
     let inputs = dir.join("inputs");
@@ -38,6 +38,10 @@ pub fn write_inputs(dir: &Path, scene: &Scene) -> Result<(), RenderError> {
             "model".into(),
             toml::Value::String(scene.contact.model.name().into()),
         );
+    }
+    if let Some(e) = &scene.estimators {
+        let names: Vec<String> = e.run.iter().map(|k| k.name().to_string()).collect();
+        Scene::override_estimators(&mut table, &names);
     }
     if let (Some(p), Some(toml::Value::Table(pt))) = (&scene.pipe, table.get_mut("pipe"))
         && let Some(f) = &p.mesh_file

@@ -193,19 +193,7 @@ pub fn prepare(opts: &SweepOptions) -> Result<(Plan, toml::Table), SweepError> {
         set_contact(&mut table, k);
     }
     if let Some(list) = &opts.estimators {
-        let entry = table
-            .entry("estimators")
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        if let toml::Value::Table(t) = entry {
-            t.insert(
-                "run".into(),
-                toml::Value::Array(
-                    list.iter()
-                        .map(|n| toml::Value::String(n.clone()))
-                        .collect(),
-                ),
-            );
-        }
+        Scene::override_estimators(&mut table, list);
     }
     let scene = Scene::from_table(&opts.scene, &table)?;
     let first = opts.first_seed.unwrap_or(scene.seed);

@@ -254,6 +254,21 @@ impl Scene {
         Self::from_table(path, &table)
     }
 
+    /// Set `[estimators] run = names` in a parsed scene file (the
+    /// `--estimators` override of `run` and `sweep`); [`Self::from_table`]
+    /// then checks the names like any other field.
+    pub fn override_estimators(table: &mut toml::Table, names: &[String]) {
+        let entry = table
+            .entry("estimators")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let toml::Value::Table(t) = entry {
+            t.insert(
+                "run".into(),
+                toml::Value::Array(names.iter().cloned().map(toml::Value::String).collect()),
+            );
+        }
+    }
+
     /// Validate a parsed scene.
     pub fn from_table(path: &Path, table: &toml::Table) -> Result<Self, InputError> {
         let probs = Problems::new();
