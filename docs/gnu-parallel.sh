@@ -17,9 +17,10 @@ KRESLING=${KRESLING:-target/release/kresling}
 # extra flags, e.g. FLAGS="--vary pipe.radius=0.025..0.03:6 --contact analytic"
 FLAGS=${FLAGS:-}
 
-# one single-threaded shard per job slot (-j0: as many slots as cores)
+# one single-threaded shard per job slot, one slot per core (--jobs 100%;
+# over ssh, per core of each machine)
 # shellcheck disable=SC2086
-parallel -j0 --halt now,fail=1 --line-buffer \
+parallel --jobs 100% --halt now,fail=1 --line-buffer \
     "$KRESLING" sweep "$SCENE" --seeds "$SEEDS" $FLAGS --jobs 1 \
     --shard {}/"$SHARDS" --out "$OUT/shard-{}" --resume --no-plots --quiet \
     ::: $(seq 1 "$SHARDS")

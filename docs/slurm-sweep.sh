@@ -14,6 +14,13 @@
 # had finished. The merged sweep.csv and sweep.json are byte-identical to
 # a single-machine `kresling sweep` without --shard.
 #
+# The #SBATCH lines below are the shard tasks' defaults. sbatch flags in
+# SBATCH_FLAGS are added to both submissions and override them, e.g. on a
+# small test node SBATCH_FLAGS="--cpus-per-task=1 --mem=1G", or on a real
+# cluster SBATCH_FLAGS="--partition=short --account=myproj --time=04:00:00"
+# (the merge job keeps its own --cpus-per-task, --mem and --time). Slurm's
+# own SBATCH_PARTITION, SBATCH_ACCOUNT, SBATCH_TIMELIMIT, ... work too.
+#
 #SBATCH --job-name=kresling-sweep
 #SBATCH --cpus-per-task=4
 #SBATCH --mem=2G
@@ -28,12 +35,16 @@ OUT=${OUT:-out/slurm-sweep}
 # extra flags, e.g. FLAGS="--vary truth.tendon_radius_scale=0.95..1.05:5 --contact analytic"
 FLAGS=${FLAGS:-}
 KRESLING=${KRESLING:-target/release/kresling}
-export SCENE SEEDS SHARDS OUT FLAGS KRESLING
+# extra sbatch flags for the array and the merge (see above)
+SBATCH_FLAGS=${SBATCH_FLAGS:-}
+export SCENE SEEDS SHARDS OUT FLAGS KRESLING SBATCH_FLAGS
 
 if [ -z "${SLURM_ARRAY_TASK_ID:-}" ]; then
     # submit the array and the merge
-    array=$(sbatch --parsable --export=ALL --array="1-$SHARDS" "$0")
-    sbatch --dependency="afterok:${array%%;*}" --export=ALL \
+    # shellcheck disable=SC2086  # SBATCH_FLAGS is a list of flags
+    array=$(sbatch --parsable --export=ALL $SBATCH_FLAGS --array="1-$SHARDS" "$0")
+    # shellcheck disable=SC2086
+    sbatch $SBATCH_FLAGS --dependency="afterok:${array%%;*}" --export=ALL \
         --job-name=kresling-sweep-merge --cpus-per-task=1 --mem=2G --time=00:30:00 \
         --output="slurm-${array%%;*}-merge.out" \
         --wrap="$KRESLING sweep-merge $OUT/shard-* --out $OUT/merged"

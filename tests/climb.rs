@@ -489,3 +489,80 @@ fn a_mesh_pipe_gives_the_same_run_as_the_generated_one() {
     // a mesh pipe has no analytic model
     assert!(run::simulate(&m, ModelKind::Analytic, |_, _| {}).is_err());
 }
+
+/// Issue 17's honest climb metrics, checked against independent
+/// computations from the output files: a noisy truth in a snug elbow
+/// stalls, and the outcome says so.
+#[test]
+fn outcome_reports_stalls_progress_and_success_honestly() {
+    use kresling::contact::ModelKind;
+    use kresling::output::outcome::{CycleEnd, RunStatus};
+    // climb-elbow at radius 0.026 m with estimate-climb's actuator noise
+    let path = std::path::Path::new("scenes/climb-elbow.toml");
+    let mut t: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    t["pipe"]
+        .as_table_mut()
+        .unwrap()
+        .insert("radius".into(), toml::Value::Float(0.026));
+    let mut truth = toml::Table::new();
+    truth.insert("actuator_noise".into(), toml::Value::Float(5e-6));
+    truth.insert("actuator_walk".into(), toml::Value::Float(2e-5));
+    t.insert("truth".into(), toml::Value::Table(truth));
+    t.insert("seed".into(), toml::Value::Integer(5));
+    let noisy = kresling::config::scene::Scene::from_table(path, &t).unwrap();
+    let (run, sum) = kresling::run::simulate(&noisy, ModelKind::Physics, |_, _| {}).unwrap();
+    let o = sum.outcome.clone().expect("outcome");
+    let cycles = kresling::output::outcome::cycles(&noisy, &run);
+    // progress: the bottom disk's centreline coordinate, end minus start,
+    // recomputed here from the pipe geometry
+    let g = noisy.pipe.as_ref().unwrap().geometry.as_ref().unwrap();
+    let ax = |p: &nalgebra::Isometry3<f64>| {
+        g.axial_coordinate(&nalgebra::Point3::from(p.translation.vector))
+    };
+    let want = ax(&run.samples.last().unwrap().bottom) - ax(&run.samples[0].bottom);
+    assert!(
+        (o.progress - want).abs() < 1e-12,
+        "{} vs {want}",
+        o.progress
+    );
+    // the cycles' progress adds up to the run's, and their samples to the run's
+    let sum_p: f64 = cycles.iter().map(|c| c.progress).sum();
+    assert!(
+        (sum_p - o.progress).abs() < 1e-9,
+        "{sum_p} vs {}",
+        o.progress
+    );
+    let sum_n: usize = cycles.iter().map(|c| c.samples).sum();
+    assert_eq!(sum_n + 1, run.samples.len());
+    // a stalled cycle is one halted within 2 samples, from the cycle records
+    let stalled = run
+        .cycles
+        .iter()
+        .zip(&cycles)
+        .filter(|(c, r)| c.halted && r.samples <= 2)
+        .count();
+    assert_eq!(o.stalled_cycles, stalled);
+    assert!(cycles.iter().filter(|c| c.end == CycleEnd::Stalled).count() == stalled);
+    // most cycles stall here: the run is stalled and no success, although
+    // it "climbed" more than 0 m
+    assert!(2 * stalled > cycles.len(), "{stalled} of {}", cycles.len());
+    assert_eq!(o.status, RunStatus::Stalled);
+    assert!(sum.climbed > 0.0);
+    // the reference is the same scene without actuator noise, run here
+    t.remove("truth");
+    let clean = kresling::config::scene::Scene::from_table(path, &t).unwrap();
+    let (r2, s2) = kresling::run::simulate(&clean, ModelKind::Physics, |_, _| {}).unwrap();
+    let clean_p = ax(&r2.samples.last().unwrap().bottom) - ax(&r2.samples[0].bottom);
+    assert!((o.reference_progress - clean_p).abs() < 1e-12);
+    assert!(!o.success && o.progress < 0.5 * clean_p);
+    // the noise-free run is its own reference, and succeeds
+    let o2 = s2.outcome.unwrap();
+    assert_eq!(o2.reference_progress, o2.progress);
+    assert!(o2.success && o2.status == RunStatus::Climbed);
+    // this snug elbow stalls some cycles without noise too, but far fewer
+    assert!(
+        3 * o2.stalled_cycles < stalled,
+        "{} vs {stalled}",
+        o2.stalled_cycles
+    );
+}

@@ -619,3 +619,25 @@ fn run_seeds_without_estimators_is_bad_input() {
         "{err}"
     );
 }
+
+/// `[outcome]` fields are validated like every other: exit 2, each bad
+/// field named with its value and rule.
+#[test]
+fn bad_outcome_fields_exit_2_naming_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = small_scene_with(
+        tmp.path(),
+        "[contact]",
+        "[outcome]\nsuccess_fraction = 1.5\nstall_samples = 0\nreference_progress = -0.1\nsucces = 1\n\n[contact]",
+    );
+    let (code, _, err) = kresling(&["check", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    for want in [
+        "success_fraction = 1.5: must be in (0, 1]",
+        "stall_samples = 0: must be at least 1",
+        "reference_progress = -0.1: must be > 0 m",
+        "succes",
+    ] {
+        assert!(err.contains(want), "wanted {want:?} in: {err}");
+    }
+}

@@ -7,6 +7,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use kresling::config::scene::Scene;
 use kresling::contact::ModelKind;
+use kresling::output::outcome::RunStatus;
 use kresling::output::summary::Summary;
 use kresling::run;
 
@@ -98,6 +99,22 @@ fn print_summary(s: &Summary, dir: &Path) {
         "  final height: bottom {:.4} m, top {:.4} m (climbed {:.4} m)",
         s.final_bottom_height, s.final_top_height, s.climbed
     );
+    if let Some(o) = &s.outcome {
+        let status = match o.status {
+            RunStatus::Climbed => "climbed",
+            RunStatus::Stalled => "stalled",
+            RunStatus::Fell => "fell",
+        };
+        println!(
+            "  outcome: {status}, progress {:.4} m along the pipe ({:.4} m per cycle), {} stalled cycle(s); {} (needs {} × {:.4} m)",
+            o.progress,
+            o.progress_per_cycle,
+            o.stalled_cycles,
+            if o.success { "success" } else { "no success" },
+            o.success_fraction,
+            o.reference_progress
+        );
+    }
     if s.min_clearance.is_finite() {
         println!(
             "  min clearance {} m, max penetration {} m, wall time {:.3} s",

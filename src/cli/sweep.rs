@@ -104,10 +104,15 @@ fn print_stats(st: &SweepStats) {
     if !rates.is_empty() {
         println!("  {}", rates.join(", "));
     }
-    for name in ["climbed", "final_top_height", "max_penetration"]
-        .into_iter()
-        .map(String::from)
-        .chain(st.metrics.keys().filter(|k| k.contains("rmse")).cloned())
+    for name in [
+        "climbed",
+        "outcome.progress",
+        "final_top_height",
+        "max_penetration",
+    ]
+    .into_iter()
+    .map(String::from)
+    .chain(st.metrics.keys().filter(|k| k.contains("rmse")).cloned())
     {
         if let Some(m) = st.metrics.get(&name).filter(|m| m.n > 0) {
             println!(

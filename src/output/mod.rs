@@ -2,5 +2,6 @@
 //! tables ([`tables`]), all written atomically ([`atomic`]).
 
 pub mod atomic;
+pub mod outcome;
 pub mod summary;
 pub mod tables;

@@ -51,6 +51,11 @@ pub struct Summary {
     pub wall_contacts: usize,
     /// Contact-model evaluations (samples + bisection steps).
     pub evaluations: usize,
+    /// How the run climbed: status, progress, stalls, success
+    /// ([`crate::output::outcome`]; `None` only inside
+    /// [`crate::run::simulate`], which fills it in).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outcome: Option<crate::output::outcome::Outcome>,
     /// Forces, slip, fall and efficiency (dynamic model only).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<DynamicSummary>,
@@ -236,5 +241,6 @@ pub fn summarise(
         estimators: None,
         estimation: None,
         dynamics: None,
+        outcome: None,
     }
 }

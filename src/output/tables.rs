@@ -172,3 +172,20 @@ pub fn bodies_csv(run: &Run, d: &crate::locomotion::record::DynamicRecord) -> St
     }
     s
 }
+
+/// `cycles.csv`: `cycle,first_sample,last_sample,samples,progress,end`.
+pub fn cycles_csv(cycles: &[crate::output::outcome::CycleReport]) -> String {
+    let mut out = String::from("cycle,first_sample,last_sample,samples,progress,end\n");
+    for c in cycles {
+        out.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            c.cycle,
+            c.first_sample,
+            c.last_sample,
+            c.samples,
+            fmt_f(c.progress),
+            c.end.name()
+        ));
+    }
+    out
+}

@@ -71,25 +71,6 @@ pub fn simulate(scene: &Scene, progress: impl FnMut(usize, usize)) -> Result<Run
     Ok(run)
 }
 
-/// Progress of the bottom disk along the pipe's centreline from the first
-/// to the last sample (m; along the height axis without a centreline).
-pub fn progress(scene: &Scene, run: &Run) -> f64 {
-    let (Some(first), Some(last)) = (run.samples.first(), run.samples.last()) else {
-        return 0.0;
-    };
-    let at = |p: &nalgebra::Isometry3<f64>| {
-        let q = nalgebra::Point3::from(p.translation.vector);
-        match scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()) {
-            Some(g) => g.axial_coordinate(&q),
-            None => {
-                let (o, a) = scene.height_frame();
-                (q - o).dot(&a)
-            }
-        }
-    };
-    at(&last.bottom) - at(&first.bottom)
-}
-
 /// The progress of the same gait on an ideal kinematic inchworm: what the
 /// dynamic run's efficiency is measured against.
 ///

@@ -17,6 +17,7 @@ use crate::estimation::runner::{self, Evaluation};
 use crate::geometry::pipe;
 use crate::locomotion::sim::{self, Run, Setup};
 use crate::output::atomic::write_atomic;
+use crate::output::outcome;
 use crate::output::summary::{self, EstimationInfo, SeedScores, Summary};
 use crate::output::tables;
 
@@ -83,8 +84,48 @@ pub fn setup(scene: &Scene) -> Setup<'_> {
     }
 }
 
-/// Simulate a scene with a contact model.
+/// Simulate a scene with a contact model; the summary includes the run's
+/// [`crate::output::outcome::Outcome`].
 pub fn simulate(
+    scene: &Scene,
+    kind: ModelKind,
+    progress: impl FnMut(usize, usize),
+) -> Result<(Run, Summary), RunError> {
+    let (run, mut summary) = simulate_plain(scene, kind, progress)?;
+    let cycles = outcome::cycles(scene, &run);
+    let reference = match scene.outcome.reference_progress {
+        Some(r) => r,
+        None => match noise_free(scene, kind) {
+            Some(clean) => {
+                let (r, _) = simulate_plain(&clean, kind, |_, _| {})?;
+                outcome::progress_of(&clean, &r)
+            }
+            None => outcome::progress_of(scene, &run),
+        },
+    };
+    summary.outcome = Some(outcome::outcome(scene, &run, &cycles, reference));
+    Ok((run, summary))
+}
+
+/// The scene without actuator noise, when its truth has some and the
+/// contact model uses it (the kinematic models; the dynamic model drives
+/// its joints with the commanded lengths): the open-loop, noise-free run
+/// that success is measured against. `None` when the run is already that.
+fn noise_free(scene: &Scene, kind: ModelKind) -> Option<Scene> {
+    let t = scene.truth.as_ref()?;
+    if kind == ModelKind::Dynamic || (t.actuator_noise == 0.0 && t.actuator_walk == 0.0) {
+        return None;
+    }
+    let mut clean = scene.clone();
+    if let Some(t) = clean.truth.as_mut() {
+        t.actuator_noise = 0.0;
+        t.actuator_walk = 0.0;
+    }
+    Some(clean)
+}
+
+/// [`simulate`] without the outcome.
+fn simulate_plain(
     scene: &Scene,
     kind: ModelKind,
     progress: impl FnMut(usize, usize),
@@ -103,7 +144,7 @@ pub fn simulate(
         summary.dynamics = Some(summary::dynamic_summary(
             scene,
             d,
-            dynamic::progress(scene, &run),
+            outcome::progress_of(scene, &run),
             kin,
         ));
     }
@@ -134,6 +175,10 @@ pub fn write_outputs(
         tables::trajectory_csv(scene, run).as_bytes(),
     )?;
     write(&dir.join("events.csv"), tables::events_csv(run).as_bytes())?;
+    write(
+        &dir.join("cycles.csv"),
+        tables::cycles_csv(&outcome::cycles(scene, run)).as_bytes(),
+    )?;
     write(
         &dir.join("clearance.csv"),
         tables::clearance_csv(run).as_bytes(),

@@ -75,6 +75,11 @@
 //! gravity = [0.0, 0.0, -9.80665]   # m/s²
 //! payload = 0.0           # kg on the top disk
 //!
+//! [outcome]               # optional: how the climb is judged (crate::output::outcome)
+//! success_fraction = 0.5  # success: progress ≥ this × the reference progress
+//! stall_samples = 2       # a cycle halted within this many samples stalled
+//! reference_progress = 0.35  # m; default: the open-loop, noise-free run's
+//!
 //! [render]                # optional: see crate::config::render
 //! azimuth = -1.2          # viewpoint (rad)
 //! elevation = 0.3
@@ -104,6 +109,7 @@ use crate::sensors::imu::ImuSpec;
 
 mod contact;
 mod gait;
+mod outcome;
 mod pipe;
 mod read;
 mod truth;
@@ -179,6 +185,29 @@ impl Default for DynamicSpec {
     }
 }
 
+/// The `[outcome]` section: how a run's climb is judged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutcomeSpec {
+    /// A run succeeds when its progress is at least this fraction of the
+    /// reference progress (default 0.5).
+    pub success_fraction: f64,
+    /// A cycle halted by contact within this many samples stalled (default 2).
+    pub stall_samples: usize,
+    /// The reference progress (m); `None`: the progress of the same scene
+    /// run open loop without actuator noise.
+    pub reference_progress: Option<f64>,
+}
+
+impl Default for OutcomeSpec {
+    fn default() -> Self {
+        Self {
+            success_fraction: 0.5,
+            stall_samples: 2,
+            reference_progress: None,
+        }
+    }
+}
+
 /// The `[world]` section: gravity and the payload.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldSpec {
@@ -237,6 +266,8 @@ pub struct Scene {
     pub contact: ContactSpec,
     /// Gravity and payload (`[world]`; the dynamic model uses them).
     pub world: WorldSpec,
+    /// How the climb is judged (`[outcome]`; defaults when absent).
+    pub outcome: OutcomeSpec,
     /// Seed of every random draw.
     pub seed: u64,
     /// Render options (`[render]`; defaults when absent).

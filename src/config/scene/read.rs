@@ -19,6 +19,7 @@ use crate::sensors::imu;
 use super::ContactSpec;
 use super::contact::{check_mesh_needs_physics, read_contact};
 use super::gait::{read_gait, read_tendon_list};
+use super::outcome::read_outcome;
 use super::pipe::read_pipe;
 use super::truth::read_truth;
 use super::world::read_world;
@@ -46,6 +47,7 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     let gait = read_gait(t, model.as_ref());
     let contact = read_contact(t);
     let world = read_world(t);
+    let outcome = read_outcome(t);
     check_mesh_needs_physics(t, &contact, pipe.as_ref());
     // The dynamic model places a pressing shape with its bends relaxed until
     // it fits (`locomotion::dynamic`): the straight body must fit.
@@ -102,6 +104,7 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
         gait: gait?,
         contact,
         world,
+        outcome,
         seed,
         render,
     })
