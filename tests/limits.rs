@@ -641,3 +641,71 @@ fn bad_outcome_fields_exit_2_naming_them() {
         assert!(err.contains(want), "wanted {want:?} in: {err}");
     }
 }
+
+/// `[truth.spread]` draws the truth per seed: `run --seed N` runs the robot
+/// of seed N (the summary's drawn parameters are the library's draw for N,
+/// and the moving robot's tendon radius is the nominal one scaled by it);
+/// a spread that can draw an impossible robot is refused with exit 2.
+#[test]
+fn truth_spread_draws_a_robot_per_seed_and_refuses_impossible_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = small_scene_with(
+        tmp.path(),
+        "actuator_walk = 2e-5\n",
+        "actuator_walk = 2e-5\n\n[truth.spread]\ntendon_radius_scale = 0.05\nlength_scale = [0.03, 0.0, 0.03]\nlink_offset = 0.001\n",
+    );
+    let mut drawn = Vec::new();
+    for seed in ["3", "4"] {
+        let out = tmp.path().join(format!("run{seed}"));
+        ok(&[
+            "run",
+            p.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--quiet",
+            "--no-render",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let mut scene = kresling::config::scene::Scene::load(&p).unwrap();
+        scene.set_seed(seed.parse().unwrap());
+        let t = scene.truth.as_ref().unwrap();
+        for k in 0..3 {
+            let s = &j["truth"][format!("s{}", k + 1)];
+            // (serde_json's default float parser may miss the last bit)
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs().max(1e-3);
+            let got = s["tendon_radius_scale"].as_f64().unwrap();
+            assert!(close(got, t.drawn.tendon_radius_scale[k]), "{got}");
+            let got = s["link_offset"].as_f64().unwrap();
+            assert!(close(got, t.drawn.link_offset[k]), "{got}");
+            let r = scene.truth_model().sections[k].tendon_radius;
+            let r0 = scene.model.sections[k].tendon_radius;
+            assert!((r - r0 * t.drawn.tendon_radius_scale[k]).abs() < 1e-15);
+            assert!((t.drawn.tendon_radius_scale[k] - 1.03).abs() <= 0.05);
+        }
+        // a zero spread keeps the set value
+        assert_eq!(t.drawn.length_scale[1], 0.98);
+        drawn.push(j["truth"].clone());
+    }
+    assert_ne!(drawn[0], drawn[1], "seeds 3 and 4 drew the same robot");
+    let bad = tmp.path().join("bad");
+    std::fs::create_dir(&bad).unwrap();
+    let p = small_scene_with(
+        &bad,
+        "actuator_walk = 2e-5\n",
+        "actuator_walk = 2e-5\n\n[truth.spread]\nlink_offset = 0.02\nlength_scale = -0.1\n",
+    );
+    let (code, _, err) = kresling(&["check", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("length_scale = -0.1: a spread is a half-width"),
+        "{err}"
+    );
+    assert!(
+        err.contains("(the lowest value [truth.spread] can draw)"),
+        "{err}"
+    );
+}

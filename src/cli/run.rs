@@ -163,7 +163,7 @@ fn load_with(
         }
     };
     if let Some(s) = seed {
-        scene.seed = s;
+        scene.set_seed(s);
     }
     Ok(scene)
 }
@@ -230,7 +230,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &a.export_graph {
         let default = kresling::estimation::config::EstimatorsSpec::default();
         let mut first = scene.clone();
-        first.seed = outcome.summary.seed;
+        first.set_seed(outcome.summary.seed);
         let setup = kresling::estimation::runner::scene_setup(&first, &default)
             .ok_or_else(|| anyhow::anyhow!("--export-graph: no estimation setup"))?;
         let json = kresling::estimation::runner::graph_json(

@@ -51,6 +51,10 @@ pub struct Summary {
     pub wall_contacts: usize,
     /// Contact-model evaluations (samples + bisection steps).
     pub evaluations: usize,
+    /// The truth robot's parameters drawn for this seed, by section
+    /// (`s1`, `s2`, …; only with `[truth.spread]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub truth: Option<BTreeMap<String, SectionTruth>>,
     /// How the run climbed: status, progress, stalls, success
     /// ([`crate::output::outcome`]; `None` only inside
     /// [`crate::run::simulate`], which fills it in).
@@ -72,6 +76,17 @@ pub struct Summary {
     /// Estimation details: IMU, skipped estimators, seeds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimation: Option<EstimationInfo>,
+}
+
+/// One section's drawn truth parameters.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SectionTruth {
+    /// Tendon radius scale.
+    pub tendon_radius_scale: f64,
+    /// Arc length scale.
+    pub length_scale: f64,
+    /// Rigid link offset (m).
+    pub link_offset: f64,
 }
 
 /// What a dynamic-model run adds to `summary.json`.
@@ -242,5 +257,23 @@ pub fn summarise(
         estimation: None,
         dynamics: None,
         outcome: None,
+        truth: scene
+            .truth
+            .as_ref()
+            .filter(|t| t.spread.is_some())
+            .map(|t| {
+                (0..t.drawn.tendon_radius_scale.len())
+                    .map(|k| {
+                        (
+                            format!("s{}", k + 1),
+                            SectionTruth {
+                                tendon_radius_scale: t.drawn.tendon_radius_scale[k],
+                                length_scale: t.drawn.length_scale[k],
+                                link_offset: t.drawn.link_offset[k],
+                            },
+                        )
+                    })
+                    .collect()
+            }),
     }
 }

@@ -271,7 +271,7 @@ pub fn run_seeds(
         .par_iter()
         .map(|&seed| {
             let mut sc = scene.clone();
-            sc.seed = seed;
+            sc.set_seed(seed);
             simulate_and_estimate(&sc, kind, |_, _| {})
         })
         .collect::<Result<_, _>>()?;

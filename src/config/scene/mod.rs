@@ -226,13 +226,33 @@ impl Default for WorldSpec {
     }
 }
 
+/// Per-section truth parameters: tendon radius scale, arc length scale,
+/// rigid link offset (m), one entry per section.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TruthParams {
+    /// Tendon radius scale per section.
+    pub tendon_radius_scale: Vec<f64>,
+    /// Arc length scale per section.
+    pub length_scale: Vec<f64>,
+    /// Rigid link offset per section (m).
+    pub link_offset: Vec<f64>,
+}
+
 /// The truth robot of a scene (`[truth]`): how the real robot differs
 /// from its nominal model.
 #[derive(Debug, Clone)]
 pub struct TruthSpec {
     /// The true robot: the nominal model with each section's tendon radius
-    /// and arc length scaled and its rigid link offset.
+    /// and arc length scaled and its rigid link offset (for the scene's
+    /// seed, when the parameters are drawn).
     pub model: RobotModel,
+    /// The parameters as set in the file (the centres of the draws).
+    pub params: TruthParams,
+    /// `[truth.spread]`: half-widths of uniform draws around `params`, one
+    /// draw per seed (`None`: the parameters are fixed).
+    pub spread: Option<TruthParams>,
+    /// The parameters of `model` (drawn for the seed, or `params`).
+    pub drawn: TruthParams,
     /// Actuator white noise σ per sample (m).
     pub actuator_noise: f64,
     /// Actuator random walk σ per √s (m/√s).
@@ -314,6 +334,19 @@ impl Scene {
     }
 
     /// The robot that really moves: the truth model, or the nominal one.
+    /// Set the seed of every random draw, and redraw the truth robot when
+    /// `[truth.spread]` draws its parameters per seed.
+    pub fn set_seed(&mut self, seed: u64) {
+        self.seed = seed;
+        if let Some(t) = self.truth.as_mut()
+            && let Some(spread) = &t.spread
+        {
+            t.drawn = truth::draw(&t.params, spread, seed);
+            t.model = truth::apply(&self.model, &t.drawn);
+        }
+    }
+
+    /// The robot that moves: the truth's, or the nominal model.
     pub fn truth_model(&self) -> &RobotModel {
         self.truth.as_ref().map_or(&self.model, |t| &t.model)
     }

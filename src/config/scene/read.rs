@@ -65,7 +65,7 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     check_dynamic(t, &contact, gait.as_ref());
 
     let truth = t.opt_table("truth").and_then(|tt| {
-        let r = read_truth(&tt, model.as_ref());
+        let r = read_truth(&tt, model.as_ref(), seed);
         tt.finish();
         r
     });

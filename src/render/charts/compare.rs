@@ -3,7 +3,9 @@
 
 use plotters::prelude::*;
 
-use super::{Chart, build, clipped, disk_heights, height_at, labels, line_key, mesh, pic, range};
+use super::{
+    Chart, build, clipped, dashed, disk_heights, height_at, labels, line_key, mesh, pic, range,
+};
 use crate::locomotion::gait::End;
 use crate::render::data::RunData;
 use crate::render::font::{self, Area, de, rgb};
@@ -82,20 +84,20 @@ fn switch_marks(d: &RunData) -> Vec<(f64, f64)> {
 
 /// The height series, the physics ones dashed.
 fn draw_heights<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, sets: &[Set]) -> Result<(), RenderError> {
-    for (pts, c, name, dashed) in sets {
+    for (pts, c, name, is_dashed) in sets {
         let st = rgb(*c).stroke_width(2);
-        let s = if *dashed {
+        let s = if *is_dashed {
             chart
-                .draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
+                .draw_series(dashed(chart, pts.iter().copied(), 8.0, 5.0, st))
                 .map_err(de)?
         } else {
             chart
                 .draw_series(clipped(chart, pts.iter().copied(), st))
                 .map_err(de)?
         };
-        let dashed = *dashed;
+        let is_dashed = *is_dashed;
         s.label(*name).legend(move |(x, y)| {
-            if dashed {
+            if is_dashed {
                 PathElement::new(vec![(x, y), (x + 8, y)], st)
             } else {
                 PathElement::new(vec![(x, y), (x + 22, y)], st)

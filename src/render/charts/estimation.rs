@@ -4,7 +4,10 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
-use super::{build, clipped, labels, line_key, mesh, mesh_look, pic, range, sample_desc, x_range};
+use super::{
+    band_clamped, build, clipped, labels, line_key, mesh, mesh_look, pic, range, sample_desc,
+    x_range,
+};
 use crate::render::data::{EstimateRow, RunData};
 use crate::render::font::{self, de, rgb, text};
 use crate::render::scene3d::{C_EST, TITLE_BAND, estimator_names};
@@ -73,11 +76,14 @@ pub fn estimation(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                         .iter()
                         .map(|e| (e.sample as f64, band(e, pi == 0)))
                         .collect();
+                    let (fill, base) = band_clamped(&chart, &pts);
                     chart
                         .draw_series(
-                            AreaSeries::new(pts, 0.0, c.mix(0.14))
-                                .border_style(c.mix(0.5).stroke_width(1)),
+                            AreaSeries::new(fill, base, c.mix(0.14)).border_style(TRANSPARENT),
                         )
+                        .map_err(de)?;
+                    chart
+                        .draw_series(clipped(&chart, pts, c.mix(0.5).stroke_width(1)))
                         .map_err(de)?;
                 }
                 let line: Vec<(f64, f64)> = rows

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::height::shade_spans;
-use super::{Chart, build, clipped, mesh_look, pic, sample_desc, whole, x_range};
+use super::{Chart, build, clipped, dashed, mesh_look, pic, sample_desc, whole, x_range};
 use crate::render::data::{ForceRow, RunData, body_ends};
 use crate::render::draw3d::Rgb;
 use crate::render::font::{self, Key, de, rgb, text};
@@ -137,10 +137,11 @@ fn hline<'a, 'b: 'a>(
     c: Rgb,
 ) -> Result<(), RenderError> {
     chart
-        .draw_series(DashedLineSeries::new(
-            vec![(x.0, y), (x.1, y)],
-            8,
-            5,
+        .draw_series(dashed(
+            chart,
+            [(x.0, y), (x.1, y)],
+            8.0,
+            5.0,
             rgb(c).stroke_width(2),
         ))
         .map_err(de)?;
@@ -157,10 +158,11 @@ fn fall_marker<'a, 'b: 'a>(
 ) -> Result<(), RenderError> {
     let c = rgb(C_FALL);
     chart
-        .draw_series(DashedLineSeries::new(
-            vec![(s, y.0), (s, y.1)],
-            5,
-            3,
+        .draw_series(dashed(
+            chart,
+            [(s, y.0), (s, y.1)],
+            5.0,
+            3.0,
             c.stroke_width(2),
         ))
         .map_err(de)?;

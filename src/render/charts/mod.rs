@@ -135,17 +135,104 @@ fn clipped(
     pts: impl IntoIterator<Item = (f64, f64)>,
     st: ShapeStyle,
 ) -> Vec<PathElement<(f64, f64)>> {
-    let (xr, yr) = (chart.x_range(), chart.y_range());
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    let half = 0.5 * st.stroke_width.max(1) as f64 + 0.5;
-    let ix = (xr.end - xr.start) / (px.end - px.start).max(1) as f64 * half;
-    let iy = (yr.end - yr.start) / (py.end - py.start).max(1) as f64 * half;
-    let (x0, x1, y0, y1) = (xr.start + ix, xr.end - ix, yr.start + iy, yr.end - iy);
+    let (rect, _) = inset(chart, &st);
     let pts: Vec<(f64, f64)> = pts.into_iter().collect();
     pts.windows(2)
-        .filter_map(|w| clip_segment(w[0], w[1], (x0, x1, y0, y1)))
+        .filter_map(|w| clip_segment(w[0], w[1], rect))
         .map(|(a, b)| PathElement::new(vec![a, b], st))
         .collect()
+}
+
+/// The inset data rectangle of [`clipped`] (`x0, x1, y0, y1`) and the
+/// data units per pixel along x and y.
+fn inset(chart: &Chart<'_, '_>, st: &ShapeStyle) -> ((f64, f64, f64, f64), (f64, f64)) {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let ux = (xr.end - xr.start) / (px.end - px.start).max(1) as f64;
+    let uy = (yr.end - yr.start) / (py.end - py.start).max(1) as f64;
+    let half = 0.5 * st.stroke_width.max(1) as f64 + 0.5;
+    (
+        (
+            xr.start + ux * half,
+            xr.end - ux * half,
+            yr.start + uy * half,
+            yr.end - uy * half,
+        ),
+        (ux, uy),
+    )
+}
+
+/// A dashed polyline (dashes of `dash` px, gaps of `gap` px, measured
+/// along the line on screen) as separate segments clipped like
+/// [`clipped`]: plotters' `DashedLineSeries` clips neither.
+fn dashed(
+    chart: &Chart<'_, '_>,
+    pts: impl IntoIterator<Item = (f64, f64)>,
+    dash: f64,
+    gap: f64,
+    st: ShapeStyle,
+) -> Vec<PathElement<(f64, f64)>> {
+    dash_segments(chart, pts, dash, gap, &st)
+        .into_iter()
+        .map(|(a, b)| PathElement::new(vec![a, b], st))
+        .collect()
+}
+
+/// The dashes of [`dashed`], as clipped segments in data coordinates.
+fn dash_segments(
+    chart: &Chart<'_, '_>,
+    pts: impl IntoIterator<Item = (f64, f64)>,
+    dash: f64,
+    gap: f64,
+    st: &ShapeStyle,
+) -> Vec<((f64, f64), (f64, f64))> {
+    let (rect, (ux, uy)) = inset(chart, st);
+    let pts: Vec<(f64, f64)> = pts.into_iter().collect();
+    let period = (dash + gap).max(1.0);
+    let mut phase = 0.0; // px along the pattern
+    let mut out = Vec::new();
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        let len = (((b.0 - a.0) / ux).powi(2) + ((b.1 - a.1) / uy).powi(2)).sqrt();
+        if len <= 0.0 {
+            continue;
+        }
+        let at = |t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+        let mut s = 0.0; // px along this segment
+        while s < len {
+            let in_dash = phase < dash;
+            let step = if in_dash {
+                dash - phase
+            } else {
+                period - phase
+            };
+            let e = (s + step).min(len);
+            if in_dash && let Some(seg) = clip_segment(at(s / len), at(e / len), rect) {
+                out.push(seg);
+            }
+            phase = (phase + (e - s)) % period;
+            s = e;
+        }
+    }
+    out
+}
+
+/// A band's outline `pts` with its y values clamped to the chart's y range,
+/// and the base (0, or the range's nearer end): filled with no border
+/// (`AreaSeries::new(pts, base, fill).border_style(TRANSPARENT)`), it
+/// cannot leave the frame; draw the border with [`clipped`].
+fn band_clamped(chart: &Chart<'_, '_>, pts: &[(f64, f64)]) -> (Vec<(f64, f64)>, f64) {
+    let yr = chart.y_range();
+    let base = 0.0f64.clamp(yr.start, yr.end);
+    let pts = pts
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .map(|&(x, y)| (x, y.clamp(yr.start, yr.end)))
+        .collect();
+    (pts, base)
 }
 
 /// Liang–Barsky: the part of the segment a→b inside the rectangle
@@ -269,6 +356,81 @@ mod clip_tests {
             0,
             "clipped strokes left the frame ({unclipped} px without clipping)"
         );
+    }
+
+    /// Dashed lines and filled bands whose data run past the y range (a
+    /// threshold above the data, a 3σ band wider than the axis): plotters'
+    /// `DashedLineSeries` and `AreaSeries` draw outside the plot frame;
+    /// [`dashed`] and [`band_clamped`] (with a [`clipped`] border) do not.
+    #[test]
+    fn dashed_lines_and_bands_stay_inside_the_plot_frame() {
+        let red = RGBColor(230, 0, 0);
+        let pts: Vec<(f64, f64)> = (0..60)
+            .map(|i| (i as f64, if i % 2 == 0 { -0.3 } else { 1.4 }))
+            .collect();
+        let draw = |clip: bool, band: bool| {
+            let mut rect = None;
+            let p = pic(480, 320, |area| {
+                let mut chart = build(area, (0.0, 59.0), (0.0, 1.0), "")?;
+                rect = Some(chart.plotting_area().get_pixel_range());
+                let st = red.stroke_width(2);
+                match (band, clip) {
+                    (false, false) => chart
+                        .draw_series(DashedLineSeries::new(pts.iter().copied(), 8, 5, st))
+                        .map(|_| ()),
+                    (false, true) => chart
+                        .draw_series(dashed(&chart, pts.iter().copied(), 8.0, 5.0, st))
+                        .map(|_| ()),
+                    (true, false) => chart
+                        .draw_series(AreaSeries::new(pts.iter().copied(), 0.0, red.mix(0.9)))
+                        .map(|_| ()),
+                    (true, true) => {
+                        let (fill, base) = band_clamped(&chart, &pts);
+                        chart
+                            .draw_series(
+                                AreaSeries::new(fill, base, red.mix(0.9)).border_style(TRANSPARENT),
+                            )
+                            .map_err(de)?;
+                        chart
+                            .draw_series(clipped(&chart, pts.iter().copied(), st))
+                            .map(|_| ())
+                    }
+                }
+                .map_err(de)?;
+                Ok(())
+            })
+            .unwrap();
+            let (xs, ys) = rect.unwrap();
+            outside(&p, &xs, &ys)
+        };
+        for band in [false, true] {
+            let unclipped = draw(false, band);
+            assert!(
+                unclipped > 0,
+                "band {band}: plotters stayed inside: the test shows nothing"
+            );
+            assert_eq!(
+                draw(true, band),
+                0,
+                "band {band}: clipped pixels left the frame ({unclipped} px without clipping)"
+            );
+        }
+    }
+
+    #[test]
+    fn dashes_follow_the_pattern_on_screen() {
+        // 8 px dashes with 5 px gaps cover 8/13 of a long line
+        let p = pic(480, 320, |area| {
+            let chart = build(area, (0.0, 100.0), (0.0, 1.0), "")?;
+            let st = RGBColor(0, 0, 0).stroke_width(1);
+            let segs = dash_segments(&chart, [(0.0, 0.5), (100.0, 0.5)], 8.0, 5.0, &st);
+            let (rect, _) = inset(&chart, &st);
+            let total: f64 = segs.iter().map(|(a, b)| (b.0 - a.0).abs()).sum();
+            let share = total / (rect.1 - rect.0);
+            assert!((share - 8.0 / 13.0).abs() < 0.03, "dash share {share}");
+            Ok(())
+        });
+        p.unwrap();
     }
 
     #[test]

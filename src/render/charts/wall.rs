@@ -6,8 +6,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::{
-    Chart, build, clipped, labels, line_key, mesh, mesh_look, pic, range, sample_desc, whole,
-    x_range,
+    Chart, build, clipped, dashed, labels, line_key, mesh, mesh_look, pic, range, sample_desc,
+    whole, x_range,
 };
 use crate::render::data::RunData;
 use crate::render::font::{self, Area, de, rgb, text};
@@ -110,12 +110,7 @@ pub fn clearance(data: &RunData) -> Result<Pic, RenderError> {
         )?;
         let zero = BLACK.stroke_width(1);
         chart
-            .draw_series(DashedLineSeries::new(
-                vec![(x.0, 0.0), (x.1, 0.0)],
-                6,
-                4,
-                zero,
-            ))
+            .draw_series(dashed(&chart, [(x.0, 0.0), (x.1, 0.0)], 6.0, 4.0, zero))
             .map_err(de)?
             .label("wall contact (clearance 0)")
             .legend(line_key(zero));
@@ -236,10 +231,11 @@ fn draw_switches<'a, 'b: 'a>(
     let sw = RGBColor(120, 120, 130).stroke_width(1);
     for (i, s) in switches.iter().enumerate() {
         let series = chart
-            .draw_series(DashedLineSeries::new(
-                vec![(*s as f64, y.0), (*s as f64, y.1)],
-                5,
-                4,
+            .draw_series(dashed(
+                chart,
+                [(*s as f64, y.0), (*s as f64, y.1)],
+                5.0,
+                4.0,
                 sw,
             ))
             .map_err(de)?;
