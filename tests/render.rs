@@ -143,6 +143,10 @@ fn climb_straight_renders_every_image_and_render_dir_redraws_them() {
     );
     assert!(headline.contains("deepest penetration"), "{headline}");
     assert!(!headline.contains("-0.000"), "{headline}");
+    // the climb's outcome leads it
+    let outcome = headline.find("<td>outcome</td>").expect("outcome row");
+    assert!(outcome < headline.find("climbed (").unwrap(), "{headline}");
+    assert!(headline.contains("stalled cycles"), "{headline}");
     // the inputs copy loads on its own
     assert!(dir.join("inputs/scene.toml").is_file() && dir.join("inputs/robot.toml").is_file());
     // `render DIR` gives the same bytes

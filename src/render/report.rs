@@ -68,8 +68,9 @@ fn mm(x: f64, d: usize) -> String {
     format!("{v} mm")
 }
 
-/// The headline of a run's summary, first: progress, contacts and
-/// penetration (and, for the dynamic model, its outcome and forces), with
+/// The headline of a run's summary, first: the climb's outcome and
+/// progress, contacts and penetration (and, for the dynamic model, its
+/// fall and forces), with
 /// units and a precision that suits each figure.
 fn headline(out: &mut String, v: &serde_json::Value) {
     let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
@@ -85,11 +86,42 @@ fn headline(out: &mut String, v: &serde_json::Value) {
         };
         rows.push(("outcome (dynamic model)", outcome));
     }
+    let o = v.get("outcome");
+    let of = |k: &str| o.and_then(|o| o.get(k)).and_then(serde_json::Value::as_f64);
+    if let Some(status) = o
+        .and_then(|o| o.get("status"))
+        .and_then(serde_json::Value::as_str)
+    {
+        let success = o
+            .and_then(|o| o.get("success"))
+            .and_then(serde_json::Value::as_bool)
+            .unwrap_or(false);
+        let need = match (of("success_fraction"), of("reference_progress")) {
+            (Some(fr), Some(r)) => format!(" (needs {fr} × {})", mm(r, 1)),
+            _ => String::new(),
+        };
+        rows.push((
+            "outcome",
+            format!(
+                "{status}, {}{need}",
+                if success { "success" } else { "no success" }
+            ),
+        ));
+    }
+    if let Some(x) = of("progress").or_else(|| f("progress")) {
+        rows.push(("progress along the centreline (bottom disk)", mm(x, 1)));
+    }
+    if let Some(x) = of("progress_per_cycle") {
+        rows.push(("progress per cycle", mm(x, 2)));
+    }
+    if let Some(n) = o
+        .and_then(|o| o.get("stalled_cycles"))
+        .and_then(serde_json::Value::as_u64)
+    {
+        rows.push(("stalled cycles", n.to_string()));
+    }
     if let Some(x) = f("climbed") {
         rows.push(("climbed (bottom disk, along the pipe's axis)", mm(x, 1)));
-    }
-    if let Some(x) = f("progress") {
-        rows.push(("progress along the centreline", mm(x, 1)));
     }
     if let Some(x) = f("efficiency") {
         rows.push(("efficiency (vs a non-slipping inchworm)", format!("{x:.2}")));
