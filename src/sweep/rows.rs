@@ -78,9 +78,14 @@ pub fn number(x: &serde_json::Number) -> String {
 /// Named cells, in order.
 pub type Cells = Vec<(String, String)>;
 
+/// The text fields of a summary that become sweep columns (every other
+/// string is left out): categories, whose values the statistics count
+/// (`outcome.status = climbed`, …).
+pub const TEXT_METRICS: [&str; 1] = ["outcome.status"];
+
 /// Flatten a serialized summary into metric cells: numbers and booleans,
 /// nested objects as dotted keys, `null` (a non-finite number) as an empty
-/// cell; strings and arrays are skipped (except arrays of objects with a
+/// cell; strings (but the [`TEXT_METRICS`]) and arrays are skipped (except arrays of objects with a
 /// `name`, read as an object keyed by name), and so is the top-level `seed`
 /// (a column of its own), and so are wall-clock fields ([`is_wall_clock`]:
 /// none is in a summary today; the timing file has the run's times).
@@ -119,6 +124,7 @@ pub fn flatten(summary: &serde_json::Value) -> Cells {
                 }
                 return;
             }
+            serde_json::Value::String(t) if TEXT_METRICS.contains(&prefix) => t.clone(),
             serde_json::Value::String(_) => return,
         };
         if !is_wall_clock(prefix) {

@@ -9,7 +9,9 @@
 //! * `penetration_free`: `max_penetration ≤ 1e-4` m;
 //! * `<estimator>.nees_ok`: for every `<estimator>.nees_in_bounds`, at
 //!   least 90 % of the samples had their NEES inside the 95 % bounds;
-//! * every boolean metric: the fraction of runs where it is true.
+//! * every boolean metric: the fraction of runs where it is true;
+//! * `outcome.status = climbed` (`stalled`, `fell`): the fraction of runs
+//!   with each status that occurs.
 //!
 //! With `--vary`, the same per variant. Statistics without values are
 //! written as `null`.
@@ -51,6 +53,9 @@ pub struct Loaded {
     pub vary: Vec<Vec<f64>>,
     /// Metric columns, in header order.
     pub metrics: Vec<Column>,
+    /// Category columns ([`super::rows::TEXT_METRICS`]): each row's value
+    /// (`None` when empty or failed).
+    pub categories: Vec<(String, Vec<Option<String>>)>,
 }
 
 impl Loaded {
@@ -109,11 +114,20 @@ pub fn load(path: &Path, plan: &Plan) -> Result<Loaded, SweepError> {
             numbers: true,
         })
         .collect();
+    let cat_cols: Vec<usize> = metric_cols
+        .iter()
+        .copied()
+        .filter(|i| super::rows::TEXT_METRICS.contains(&header[*i].as_str()))
+        .collect();
     let mut out = Loaded {
         runs: Vec::new(),
         ok: Vec::new(),
         vary: vec![Vec::new(); vary_cols.len()],
         metrics: Vec::new(),
+        categories: cat_cols
+            .iter()
+            .map(|c| (header[*c].clone(), Vec::new()))
+            .collect(),
     };
     while let Some(rec) = r.next_record().map_err(|e| corrupt(e.to_string()))? {
         if rec.len() != header.len() {
@@ -132,6 +146,9 @@ pub fn load(path: &Path, plan: &Plan) -> Result<Loaded, SweepError> {
         out.ok.push(ok);
         for (v, c) in out.vary.iter_mut().zip(&vary_cols) {
             v.push(rec[*c].parse().unwrap_or(f64::NAN));
+        }
+        for ((_, v), c) in out.categories.iter_mut().zip(&cat_cols) {
+            v.push((ok && !rec[*c].is_empty()).then(|| rec[*c].to_string()));
         }
         for (a, c) in acc.iter_mut().zip(&metric_cols) {
             let cell = if ok { rec[*c].as_str() } else { "" };
@@ -371,6 +388,18 @@ fn rates_of(data: &Loaded, rows: &[usize], rules: &[(String, Rule)]) -> BTreeMap
         let s = rows.iter().filter(|r| test(col.values[**r])).count() as u64;
         out.insert(name.clone(), rate(s, rule.clone()));
     }
+    // a category column: the share of runs with each value it takes
+    for (name, values) in &data.categories {
+        let seen: std::collections::BTreeSet<&str> =
+            rows.iter().filter_map(|r| values[*r].as_deref()).collect();
+        for v in seen {
+            let s = rows
+                .iter()
+                .filter(|r| values[**r].as_deref() == Some(v))
+                .count() as u64;
+            out.insert(format!("{name} = {v}"), rate(s, format!("{name} is {v}")));
+        }
+    }
     out
 }
 
@@ -491,6 +520,33 @@ mod tests {
         assert_eq!(s.mean, 3.0);
         assert!((s.std - 2f64.sqrt()).abs() < 1e-12);
         assert!(describe(std::iter::empty()).mean.is_nan());
+    }
+
+    /// `outcome.status` is counted by value, over every finished run (a
+    /// failed run has none), per variant too, and is no numeric metric.
+    #[test]
+    fn status_values_become_rates() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sweep.csv");
+        std::fs::write(
+            &p,
+            "run,seed,pipe.radius,outcome.status,status,error\n\
+             0,1,0.02,climbed,ok,\n\
+             1,1,0.03,stalled,ok,\n\
+             2,2,0.02,,failed,boom\n\
+             3,2,0.03,stalled,ok,\n",
+        )
+        .unwrap();
+        let plan = radius_plan(2);
+        let st = compute(&plan, None, &load(&p, &plan).unwrap());
+        let r = |k: &str| (st.rates[k].successes, st.rates[k].runs);
+        assert_eq!(r("outcome.status = climbed"), (1, 4));
+        assert_eq!(r("outcome.status = stalled"), (2, 4));
+        assert!(!st.rates.contains_key("outcome.status = fell"));
+        assert!(!st.metrics.contains_key("outcome.status"));
+        let v1 = &st.variants[1].rates;
+        assert_eq!(v1["outcome.status = stalled"].successes, 2);
+        assert!(!v1.contains_key("outcome.status = climbed"));
     }
 
     #[test]
