@@ -444,6 +444,24 @@ fn shipped_dynamic_scenes_obey_coulomb_and_do_what_they_say() {
         );
         let should_fall = s.name.contains("low-friction");
         assert_eq!(dy.fell, should_fall, "{}: fell = {}", s.name, dy.fell);
+        // the outcome: measured against the ideal inchworm, success is an
+        // efficiency of at least the success fraction, and a fall is a fall
+        let o = sum.outcome.as_ref().expect("outcome");
+        assert_eq!(o.reference_progress, dy.kinematic_progress, "{}", s.name);
+        assert_eq!(o.progress, dy.progress, "{}", s.name);
+        let efficient = dy.progress >= o.success_fraction * dy.kinematic_progress;
+        assert_eq!(
+            o.success,
+            !dy.fell && dy.kinematic_progress > 0.0 && efficient,
+            "{}",
+            s.name
+        );
+        assert_eq!(
+            o.status == kresling::output::outcome::RunStatus::Fell,
+            dy.fell,
+            "{}",
+            s.name
+        );
         if !should_fall {
             assert!(dy.progress > 0.01, "{}: progress {} m", s.name, dy.progress);
         }

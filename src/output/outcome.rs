@@ -16,8 +16,11 @@
 //!   `stalled` if its progress is ≤ 0 or more than half of its cycles
 //!   stalled; else `climbed`.
 //! * **Success**: not fallen and progress ≥ `success_fraction` × the
-//!   reference progress (`[outcome] reference_progress`, by default the
-//!   progress of the same scene run open loop without actuator noise).
+//!   reference progress (`[outcome] reference_progress`; by default, in
+//!   the kinematic models the progress of the same scene run open loop
+//!   without actuator noise, in the dynamic model the ideal non-slipping
+//!   inchworm's, `kinematic_progress`: success is then an efficiency of
+//!   at least `success_fraction`).
 
 use nalgebra::{Isometry3, Point3};
 use serde::Serialize;

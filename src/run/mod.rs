@@ -93,9 +93,12 @@ pub fn simulate(
 ) -> Result<(Run, Summary), RunError> {
     let (run, mut summary) = simulate_plain(scene, kind, progress)?;
     let cycles = outcome::cycles(scene, &run);
-    let reference = match scene.outcome.reference_progress {
-        Some(r) => r,
-        None => match noise_free(scene, kind) {
+    let reference = match (scene.outcome.reference_progress, &summary.dynamics) {
+        (Some(r), _) => r,
+        // the dynamic model has no actuator noise: its open-loop,
+        // noise-free progress without slip is the ideal inchworm's
+        (None, Some(d)) => d.kinematic_progress,
+        (None, None) => match noise_free(scene, kind) {
             Some(clean) => {
                 let (r, _) = simulate_plain(&clean, kind, |_, _| {})?;
                 outcome::progress_of(&clean, &r)
@@ -109,8 +112,9 @@ pub fn simulate(
 
 /// The scene without actuator noise, when its truth has some and the
 /// contact model uses it (the kinematic models; the dynamic model drives
-/// its joints with the commanded lengths): the open-loop, noise-free run
-/// that success is measured against. `None` when the run is already that.
+/// its joints with the commanded lengths and is measured against its ideal
+/// inchworm): the open-loop, noise-free run that success is measured
+/// against. `None` when the run is already that.
 fn noise_free(scene: &Scene, kind: ModelKind) -> Option<Scene> {
     let t = scene.truth.as_ref()?;
     if kind == ModelKind::Dynamic || (t.actuator_noise == 0.0 && t.actuator_walk == 0.0) {
