@@ -174,24 +174,26 @@ fn sweep_merge_checks_folders_and_rows_against_the_plan() {
         last_row(t, &|l| format!("9{}", &l[l.find(',').unwrap()..]))
     });
     refused(&d, "run 9 is not in the plan, which has runs 0 to 3");
+    // the last row with cell `col` set to `value`
+    let set_cell = |name: &str, col: usize, value: &str| {
+        edited(name, "sweep.csv", &|t| {
+            last_row(t, &|l| {
+                let mut c: Vec<&str> = l.split(',').collect();
+                c[col] = value;
+                c.join(",")
+            })
+        })
+    };
     // a seed the plan does not give that run
-    let d = edited("seed", "sweep.csv", &|t| {
-        last_row(t, &|l| {
-            let mut c: Vec<&str> = l.split(',').collect();
-            c[1] = "77";
-            c.join(",")
-        })
-    });
-    refused(&d, "seed = \"77\", the plan gives seed");
+    refused(
+        &set_cell("seed", 1, "77"),
+        "seed = \"77\", the plan gives seed",
+    );
     // a varied value the plan does not give that run
-    let d = edited("value", "sweep.csv", &|t| {
-        last_row(t, &|l| {
-            let mut c: Vec<&str> = l.split(',').collect();
-            c[2] = "0.03";
-            c.join(",")
-        })
-    });
-    refused(&d, "pipe.radius = \"0.03\", the plan gives");
+    refused(
+        &set_cell("value", 2, "0.03"),
+        "pipe.radius = \"0.03\", the plan gives",
+    );
     // a renamed status column
     let d = edited("status", "sweep.csv", &|t| {
         t.replacen(",status,", ",state,", 1)
