@@ -22,6 +22,7 @@
 
 pub mod config;
 pub mod contact;
+pub mod control;
 pub mod estimation;
 pub mod geometry;
 pub mod kinematics;

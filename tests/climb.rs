@@ -566,3 +566,106 @@ fn outcome_reports_stalls_progress_and_success_honestly() {
         o2.stalled_cycles
     );
 }
+
+/// climb-elbow at radius 0.026 m with estimate-climb's actuator noise:
+/// the scene as a table, seed 5, with the open-loop scripted steer or with
+/// the retreat controller (which steers from its own estimate).
+fn noisy_snug_elbow(control: bool) -> Scene {
+    let path = Path::new("scenes/climb-elbow.toml");
+    let mut t: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    t["pipe"]
+        .as_table_mut()
+        .unwrap()
+        .insert("radius".into(), toml::Value::Float(0.026));
+    let mut truth = toml::Table::new();
+    truth.insert("actuator_noise".into(), toml::Value::Float(5e-6));
+    truth.insert("actuator_walk".into(), toml::Value::Float(2e-5));
+    t.insert("truth".into(), toml::Value::Table(truth));
+    t.insert("seed".into(), toml::Value::Integer(5));
+    if control {
+        t["gait"].as_table_mut().unwrap().remove("steer");
+        let mut c = toml::Table::new();
+        c.insert("law".into(), toml::Value::String("retreat".into()));
+        c.insert("retreat".into(), toml::Value::Float(0.5));
+        t.insert("control".into(), toml::Value::Table(c));
+    }
+    Scene::from_table(path, &t).unwrap()
+}
+
+/// Issue 17's stall case: open loop, 33 of 40 cycles stall and the robot
+/// barely moves; the retreat controller recovers from the stalls and
+/// climbs, with every command inside the tendon range and no more
+/// penetration than the open loop's contact tolerance allows.
+#[test]
+fn retreat_controller_recovers_the_stalled_elbow() {
+    use kresling::output::outcome::RunStatus;
+    let open = noisy_snug_elbow(false);
+    let (_, so) = run::simulate(&open, ModelKind::Physics, |_, _| {}).unwrap();
+    let oo = so.outcome.unwrap();
+    assert!(oo.stalled_cycles >= 30, "open loop: {oo:?}");
+    assert_eq!(oo.status, RunStatus::Stalled);
+    let closed = noisy_snug_elbow(true);
+    let (run, sc) = run::simulate(&closed, ModelKind::Physics, |_, _| {}).unwrap();
+    let oc = sc.outcome.unwrap();
+    assert!(
+        oc.stalled_cycles * 3 < oo.stalled_cycles,
+        "closed loop: {oc:?}"
+    );
+    assert!(oc.success && oc.status == RunStatus::Climbed, "{oc:?}");
+    assert!(
+        oc.progress > 4.0 * oo.progress,
+        "{} vs {}",
+        oc.progress,
+        oo.progress
+    );
+    // measured against the same open-loop, noise-free reference
+    assert!((oc.reference_progress - oo.reference_progress).abs() < 1e-12);
+    for s in &run.samples {
+        for (u, sec) in s.commanded.iter().zip(&closed.model.sections) {
+            let [lo, hi] = sec.tendon_range;
+            assert!(u.iter().all(|l| (lo..=hi).contains(l)), "{u:?}");
+        }
+    }
+    assert!(sc.max_penetration <= 1e-4, "{}", sc.max_penetration);
+}
+
+/// The controller's input holds no truth: two truth robots that give the
+/// robot the same readings (no contact in free space, no IMU) get the same
+/// commands, although they move differently.
+#[test]
+fn two_truths_with_the_same_readings_get_the_same_commands() {
+    let path = Path::new("scenes/climb-straight.toml");
+    let base: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    let run_with = |scale: f64| {
+        let mut t = base.clone();
+        t.remove("pipe");
+        t["contact"].as_table_mut().unwrap().remove("facets");
+        t["contact"].as_table_mut().unwrap().remove("axial_step");
+        t["contact"]
+            .as_table_mut()
+            .unwrap()
+            .insert("model".into(), toml::Value::String("analytic".into()));
+        let mut truth = toml::Table::new();
+        truth.insert("tendon_radius_scale".into(), toml::Value::Float(scale));
+        t.insert("truth".into(), toml::Value::Table(truth));
+        let mut c = toml::Table::new();
+        c.insert("retreat".into(), toml::Value::Float(0.5));
+        t.insert("control".into(), toml::Value::Table(c));
+        let s = Scene::from_table(path, &t).unwrap_or_else(|e| panic!("{e}"));
+        run::simulate(&s, ModelKind::Analytic, |_, _| {}).unwrap().0
+    };
+    let (a, b) = (run_with(0.95), run_with(1.05));
+    assert_eq!(a.samples.len(), b.samples.len());
+    let cmd = |r: &kresling::locomotion::sim::Run| -> Vec<Vec<[f64; 3]>> {
+        r.samples
+            .iter()
+            .map(|s| s.commanded.iter().map(|u| [u[0], u[1], u[2]]).collect())
+            .collect()
+    };
+    assert_eq!(cmd(&a), cmd(&b), "same readings, different commands");
+    let top = |r: &kresling::locomotion::sim::Run| r.samples.last().unwrap().top.translation.vector;
+    assert!(
+        (top(&a) - top(&b)).norm() > 1e-3,
+        "the truths did not differ"
+    );
+}

@@ -709,3 +709,27 @@ fn truth_spread_draws_a_robot_per_seed_and_refuses_impossible_ones() {
         "{err}"
     );
 }
+
+/// `[control]` is validated like every other section.
+#[test]
+fn bad_control_fields_exit_2_naming_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = small_scene_with(
+        tmp.path(),
+        "[contact]",
+        "[control]\nlaw = \"pid\"\nretreat = 2.0\nsteer = \"truth\"\n\n[contact]",
+    );
+    let (code, _, err) = kresling(&["check", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    for want in [
+        "control.law = \"pid\"",
+        "control.retreat = 2.0: must be in [0, 1]",
+        "control.steer = \"truth\"",
+    ] {
+        assert!(err.contains(want), "wanted {want:?} in: {err}");
+    }
+    let p = small_scene_with(tmp.path(), "[contact]", "[control]\n\n[contact]");
+    let (code, _, err) = kresling(&["run", p.to_str().unwrap(), "--contact", "dynamic"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("[control] section"), "{err}");
+}

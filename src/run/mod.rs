@@ -44,6 +44,9 @@ pub enum RunError {
     /// The dynamic model has no configuration-only contact evaluation.
     #[error("the dynamic contact model runs its own loop, not a kinematic contact evaluation")]
     NotKinematic,
+    /// The scene asks for something this contact model does not do.
+    #[error("{0}")]
+    Unsupported(String),
     /// Writing outputs failed.
     #[error("writing {path}: {source}")]
     Io {
@@ -79,6 +82,13 @@ pub fn setup(scene: &Scene) -> Setup<'_> {
         } else {
             None
         },
+        control: scene.control.map(|c| {
+            (
+                c,
+                scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
+                &scene.model,
+            )
+        }),
         height_origin: origin,
         height_axis: axis,
     }
@@ -110,20 +120,30 @@ pub fn simulate(
     Ok((run, summary))
 }
 
-/// The scene without actuator noise, when its truth has some and the
-/// contact model uses it (the kinematic models; the dynamic model drives
-/// its joints with the commanded lengths and is measured against its ideal
-/// inchworm): the open-loop, noise-free run that success is measured
-/// against. `None` when the run is already that.
+/// The open-loop, noise-free version of the scene that success is
+/// measured against, when the run is not already that: without actuator
+/// noise (the kinematic models; the dynamic model drives its joints with
+/// the commanded lengths and is measured against its ideal inchworm), and
+/// without `[control]` (a controller that steers from the estimate is
+/// compared with the open-loop gait steered along the pipe map).
 fn noise_free(scene: &Scene, kind: ModelKind) -> Option<Scene> {
-    let t = scene.truth.as_ref()?;
-    if kind == ModelKind::Dynamic || (t.actuator_noise == 0.0 && t.actuator_walk == 0.0) {
+    let noisy = kind != ModelKind::Dynamic
+        && scene
+            .truth
+            .as_ref()
+            .is_some_and(|t| t.actuator_noise > 0.0 || t.actuator_walk > 0.0);
+    if !noisy && scene.control.is_none() {
         return None;
     }
     let mut clean = scene.clone();
     if let Some(t) = clean.truth.as_mut() {
         t.actuator_noise = 0.0;
         t.actuator_walk = 0.0;
+    }
+    if let Some(c) = clean.control.take()
+        && c.steer
+    {
+        clean.gait.steer = true;
     }
     Some(clean)
 }
@@ -134,6 +154,12 @@ fn simulate_plain(
     kind: ModelKind,
     progress: impl FnMut(usize, usize),
 ) -> Result<(Run, Summary), RunError> {
+    if kind == ModelKind::Dynamic && scene.control.is_some() {
+        return Err(RunError::Unsupported(format!(
+            "{}: [control] drives the kinematic contact models (analytic, physics); the dynamic model runs the open-loop gait only",
+            scene.path.display()
+        )));
+    }
     let t0 = std::time::Instant::now();
     let run = if kind == ModelKind::Dynamic {
         dynamic::simulate(scene, progress)?

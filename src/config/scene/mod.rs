@@ -80,6 +80,11 @@
 //! stall_samples = 2       # a cycle halted within this many samples stalled
 //! reference_progress = 0.35  # m; default: the open-loop, noise-free run's
 //!
+//! [control]               # optional: closed-loop gait (crate::control)
+//! law = "retreat"         # halt recovery + steering from the estimate
+//! retreat = 0.5           # bend given up after a stalled cycle
+//! steer = "estimate"      # or "none"
+//!
 //! [render]                # optional: see crate::config::render
 //! azimuth = -1.2          # viewpoint (rad)
 //! elevation = 0.3
@@ -108,6 +113,7 @@ use crate::locomotion::sim::Rule;
 use crate::sensors::imu::ImuSpec;
 
 mod contact;
+mod control;
 mod gait;
 mod outcome;
 mod pipe;
@@ -288,6 +294,8 @@ pub struct Scene {
     pub world: WorldSpec,
     /// How the climb is judged (`[outcome]`; defaults when absent).
     pub outcome: OutcomeSpec,
+    /// A closed-loop controller (`[control]`); `None`: the open-loop gait.
+    pub control: Option<crate::control::ControlSpec>,
     /// Seed of every random draw.
     pub seed: u64,
     /// Render options (`[render]`; defaults when absent).

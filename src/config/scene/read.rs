@@ -18,6 +18,7 @@ use crate::sensors::imu;
 
 use super::ContactSpec;
 use super::contact::{check_mesh_needs_physics, read_contact};
+use super::control::read_control;
 use super::gait::{read_gait, read_tendon_list};
 use super::outcome::read_outcome;
 use super::pipe::read_pipe;
@@ -48,6 +49,14 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     let contact = read_contact(t);
     let world = read_world(t);
     let outcome = read_outcome(t);
+    let control = read_control(t, gait.as_ref(), outcome.stall_samples);
+    if control.is_some() && contact.model == ModelKind::Dynamic {
+        t.problem(
+            "control",
+            "[control]",
+            "drives the kinematic contact models (analytic, physics); the dynamic model runs the open-loop gait only",
+        );
+    }
     check_mesh_needs_physics(t, &contact, pipe.as_ref());
     // The dynamic model places a pressing shape with its bends relaxed until
     // it fits (`locomotion::dynamic`): the straight body must fit.
@@ -105,6 +114,7 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
         contact,
         world,
         outcome,
+        control,
         seed,
         render,
     })

@@ -83,6 +83,13 @@ pub struct Setup<'a> {
     /// Steer along a known pipe centreline: the pipe and the nominal model
     /// the planner uses (see [`steer_target`]).
     pub steer: Option<(&'a crate::geometry::pipe::Pipe, &'a RobotModel)>,
+    /// A closed-loop controller ([`crate::control`]): its spec, the pipe
+    /// map and the nominal model it plans with. `None`: the open-loop gait.
+    pub control: Option<(
+        crate::control::ControlSpec,
+        Option<&'a crate::geometry::pipe::Pipe>,
+        &'a RobotModel,
+    )>,
     /// Origin and unit axis that define "height".
     pub height_origin: Point3<f64>,
     /// Unit axis of "height" (the pipe's axis at its start).
@@ -108,11 +115,46 @@ pub fn simulate(
     let mut ev = Evaluator::new(model, setup.gait.profile, contact, layout.len());
     let mut run = RunState::start(setup, &mut ev)?;
     let total = setup.gait.cycles.len();
+    let mut ctl = setup
+        .control
+        .map(|(spec, pipe, nominal)| (spec.build(), pipe, nominal));
+    // what the controller knows: the start pose, then dead reckoning
+    let mut estimate = setup.initial;
+    let mut history: Vec<crate::control::CycleFeedback> = Vec::new();
     for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
         let cycle = ci + 1;
+        let planned;
+        let cyc = match ctl.as_mut() {
+            Some((c, pipe, nominal)) => {
+                let input = crate::control::ControlInput {
+                    cycle,
+                    planned: &cyc.tendons,
+                    commanded: run.commanded(),
+                    anchored: run.anchored(),
+                    estimate,
+                    history: &history,
+                    model: nominal,
+                    pipe: *pipe,
+                };
+                planned = crate::locomotion::gait::Cycle {
+                    tendons: c.targets(&input),
+                    samples: cyc.samples,
+                };
+                &planned
+            }
+            None => cyc,
+        };
+        let first = run.samples.len() - 1;
         let Some(end) = run.cycle(setup, &layout, &mut ev, cycle, cyc)? else {
             continue;
         };
+        if let Some((_, _, nominal)) = ctl.as_ref() {
+            history.push(crate::control::CycleFeedback {
+                samples: run.samples.len() - 1 - first,
+                halted: end.halt_link.is_some(),
+            });
+            estimate = crate::control::rebase(nominal, &estimate, run.anchored(), &end.u_end);
+        }
         run.switch(setup.gait.profile, cycle, end);
         progress(cycle, total);
     }

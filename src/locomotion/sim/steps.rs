@@ -156,8 +156,8 @@ struct Step {
 pub(super) struct CycleEnd {
     e: Eval,
     a_end: f64,
-    u_end: Vec<Tendons>,
-    halt_link: Option<usize>,
+    pub(super) u_end: Vec<Tendons>,
+    pub(super) halt_link: Option<usize>,
 }
 
 /// The mutable state of a run (what [`Setup`] leaves constant).
@@ -407,6 +407,16 @@ impl RunState {
     /// (position only for the paper profile), the other is released, and the
     /// next cycle starts from this configuration (now with the other end
     /// anchored: same shape, so the same contacts).
+    /// The lengths commanded now.
+    pub(super) fn commanded(&self) -> &[Tendons] {
+        &self.current
+    }
+
+    /// The anchored end.
+    pub(super) fn anchored(&self) -> End {
+        self.anchored
+    }
+
     pub(super) fn switch(&mut self, profile: Profile, cycle: usize, end: CycleEnd) {
         let CycleEnd {
             e,
