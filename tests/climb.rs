@@ -497,18 +497,8 @@ fn a_mesh_pipe_gives_the_same_run_as_the_generated_one() {
 fn outcome_reports_stalls_progress_and_success_honestly() {
     use kresling::contact::ModelKind;
     use kresling::output::outcome::{CycleEnd, RunStatus};
-    // climb-elbow at radius 0.026 m with estimate-climb's actuator noise
-    let path = std::path::Path::new("scenes/climb-elbow.toml");
-    let mut t: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
-    t["pipe"]
-        .as_table_mut()
-        .unwrap()
-        .insert("radius".into(), toml::Value::Float(0.026));
-    let mut truth = toml::Table::new();
-    truth.insert("actuator_noise".into(), toml::Value::Float(5e-6));
-    truth.insert("actuator_walk".into(), toml::Value::Float(2e-5));
-    t.insert("truth".into(), toml::Value::Table(truth));
-    t.insert("seed".into(), toml::Value::Integer(5));
+    let (path, mut t) = noisy_snug_elbow_table(false);
+    let path = path.as_path();
     let noisy = kresling::config::scene::Scene::from_table(path, &t).unwrap();
     let (run, sum) = kresling::run::simulate(&noisy, ModelKind::Physics, |_, _| {}).unwrap();
     let o = sum.outcome.clone().expect("outcome");
@@ -571,6 +561,12 @@ fn outcome_reports_stalls_progress_and_success_honestly() {
 /// the scene as a table, seed 5, with the open-loop scripted steer or with
 /// the retreat controller (which steers from its own estimate).
 fn noisy_snug_elbow(control: bool) -> Scene {
+    let (path, t) = noisy_snug_elbow_table(control);
+    Scene::from_table(&path, &t).unwrap()
+}
+
+/// [`noisy_snug_elbow`]'s scene file path and table.
+fn noisy_snug_elbow_table(control: bool) -> (std::path::PathBuf, toml::Table) {
     let path = Path::new("scenes/climb-elbow.toml");
     let mut t: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
     t["pipe"]
@@ -589,7 +585,7 @@ fn noisy_snug_elbow(control: bool) -> Scene {
         c.insert("retreat".into(), toml::Value::Float(0.5));
         t.insert("control".into(), toml::Value::Table(c));
     }
-    Scene::from_table(path, &t).unwrap()
+    (path.to_path_buf(), t)
 }
 
 /// Issue 17's stall case: open loop, 33 of 40 cycles stall and the robot
