@@ -72,24 +72,26 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, plots: bool) -> Result<MergeR
     let dir = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| super::default_out(&plan.scene));
+    let check_csv = |row: &rows::Row| check_row(&plan, row, true);
     let inputs: Vec<rows::Input<'_>> = dirs
         .iter()
-        .map(|d| rows::Source::Csv(d.join(files::CSV)).into())
+        .map(|d| rows::Input {
+            check: Some(&check_csv),
+            ..rows::Source::Csv(d.join(files::CSV)).into()
+        })
         .collect();
-    for i in &inputs {
-        check_rows(&plan, &i.source, true)?;
-    }
     let header = rows::sweep_header(&plan, &rows::columns(&inputs)?);
     let n = rows::write_merged(&dir.join(files::CSV), &header, &inputs)?;
+    let check_timing = |row: &rows::Row| check_row(&plan, row, false);
     let tinputs: Vec<rows::Input<'_>> = dirs
         .iter()
         .map(|d| d.join(files::TIMING))
         .filter(|p| p.is_file())
-        .map(|p| rows::Source::Csv(p).into())
+        .map(|p| rows::Input {
+            check: Some(&check_timing),
+            ..rows::Source::Csv(p).into()
+        })
         .collect();
-    for i in &tinputs {
-        check_rows(&plan, &i.source, false)?;
-    }
     let theader: Vec<String> = rows::TIMING_COLUMNS.iter().map(|s| s.to_string()).collect();
     rows::write_merged(&dir.join(files::TIMING), &theader, &tinputs)?;
     let stats = super::summarise(&dir, &plan, None, plots)?;
@@ -100,58 +102,50 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, plots: bool) -> Result<MergeR
     })
 }
 
-/// Check every row of `source` against the plan: its run index is one of
-/// the plan's runs, its seed (and, for `sweep.csv`, `values`: its varied
-/// fields) are the ones the plan gives that run, and its status is `ok` or
-/// `failed`. A shard of another sweep, a hand-edited file or a renamed
-/// column would otherwise merge into wrong statistics.
-fn check_rows(plan: &Plan, source: &rows::Source, values: bool) -> Result<(), SweepError> {
-    let path = source.path();
-    let bad = |why: String| SweepError::Corrupt {
-        path: path.to_path_buf(),
-        why,
-    };
-    let runs = plan.runs();
-    for row in source.rows()? {
-        let (run, cells) = row?;
-        if run >= runs {
-            return Err(bad(format!(
-                "run {run} is not in the plan, which has runs 0 to {} ({} seeds × {} variants)",
-                runs.saturating_sub(1),
-                plan.seeds.count,
-                plan.variants()
-            )));
-        }
-        let spec = plan.run(run);
-        let cell = |name: &str| cells.get(name).map_or("", String::as_str);
-        let seed = spec.seed.to_string();
-        if cell(rows::SEED) != seed {
-            return Err(bad(format!(
-                "run {run}: {} = {:?}, the plan gives seed {seed}",
-                rows::SEED,
-                cell(rows::SEED)
-            )));
-        }
-        if values {
-            for (v, x) in plan.vary.iter().zip(&spec.values) {
-                let want = x.to_string();
-                if cell(&v.field) != want {
-                    return Err(bad(format!(
-                        "run {run}: {} = {:?}, the plan gives {want}",
-                        v.field,
-                        cell(&v.field)
-                    )));
-                }
+/// Check a row against the plan: its run index is one of the plan's runs,
+/// its seed (and, for `sweep.csv`, `values`: its varied fields) are the
+/// ones the plan gives that run, and its status is `ok` or `failed`. A
+/// shard of another sweep, a hand-edited file or a renamed column would
+/// otherwise merge into wrong statistics.
+fn check_row(plan: &Plan, (run, cells): &rows::Row, values: bool) -> Result<(), String> {
+    let (run, runs) = (*run, plan.runs());
+    if run >= runs {
+        return Err(format!(
+            "run {run} is not in the plan, which has runs 0 to {} ({} seeds × {} variants)",
+            runs.saturating_sub(1),
+            plan.seeds.count,
+            plan.variants()
+        ));
+    }
+    let spec = plan.run(run);
+    let cell = |name: &str| cells.get(name).map_or("", String::as_str);
+    let seed = spec.seed.to_string();
+    if cell(rows::SEED) != seed {
+        return Err(format!(
+            "run {run}: {} = {:?}, the plan gives seed {seed}",
+            rows::SEED,
+            cell(rows::SEED)
+        ));
+    }
+    if values {
+        for (v, x) in plan.vary.iter().zip(&spec.values) {
+            let want = x.to_string();
+            if cell(&v.field) != want {
+                return Err(format!(
+                    "run {run}: {} = {:?}, the plan gives {want}",
+                    v.field,
+                    cell(&v.field)
+                ));
             }
         }
-        let status = cell(rows::STATUS);
-        if status != "ok" && status != "failed" {
-            return Err(bad(format!(
-                "run {run}: {} = {status:?} (must be ok or failed; a sweep file has a `{}` column)",
-                rows::STATUS,
-                rows::STATUS
-            )));
-        }
+    }
+    let status = cell(rows::STATUS);
+    if status != "ok" && status != "failed" {
+        return Err(format!(
+            "run {run}: {} = {status:?} (must be ok or failed; a sweep file has a `{}` column)",
+            rows::STATUS,
+            rows::STATUS
+        ));
     }
     Ok(())
 }

@@ -268,6 +268,7 @@ fn finalize(
     }
     for p in recovered {
         inputs.push(rows::Input {
+            check: None,
             source: rows::Source::Part(p.clone(), rows::Part::Cells),
             keep: Some(&keep_new),
         });
@@ -286,12 +287,14 @@ fn finalize(
     let mut tinputs: Vec<rows::Input<'_>> = Vec::new();
     if resume_from.is_some() && timing_path.is_file() {
         tinputs.push(rows::Input {
+            check: None,
             source: rows::Source::Csv(timing_path.clone()),
             keep: Some(&keep_old),
         });
     }
     for p in recovered {
         tinputs.push(rows::Input {
+            check: None,
             source: rows::Source::Part(p.clone(), rows::Part::Timing),
             keep: Some(&keep_recovered_timing),
         });

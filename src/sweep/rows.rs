@@ -336,17 +336,27 @@ impl Source {
     }
 }
 
-/// A source with an optional filter on run indices.
+/// A row check: `Err(why)` refuses the row (the merge fails naming the file).
+pub type Check<'a> = &'a dyn Fn(&Row) -> Result<(), String>;
+
+/// A source with an optional filter on run indices and an optional check
+/// of every row, both applied as the rows stream through the merge.
 pub struct Input<'a> {
     /// The rows.
     pub source: Source,
     /// Keep only the runs for which this is true.
     pub keep: Option<&'a dyn Fn(u64) -> bool>,
+    /// Refuse a row for which this fails.
+    pub check: Option<Check<'a>>,
 }
 
 impl From<Source> for Input<'_> {
     fn from(source: Source) -> Self {
-        Input { source, keep: None }
+        Input {
+            source,
+            keep: None,
+            check: None,
+        }
     }
 }
 
@@ -391,6 +401,17 @@ pub fn write_merged(
                 Ok((run, _)) => keep.is_some_and(|k| k(*run)),
                 Err(_) => true,
             })),
+            None => rows,
+        };
+        let rows: Box<dyn Iterator<Item = Result<Row, SweepError>> + '_> = match i.check {
+            Some(check) => {
+                let path = i.source.path().to_path_buf();
+                Box::new(rows.map(move |r| {
+                    let row = r?;
+                    check(&row).map_err(|why| corrupt(&path, why))?;
+                    Ok(row)
+                }))
+            }
             None => rows,
         };
         iters.push((i.source.path().to_path_buf(), rows.peekable()));
