@@ -77,6 +77,8 @@ fn main() {
         release_force: env("RF", 0.1),
         height_origin: origin,
         height_axis: axis,
+        actuator: None,
+        control: None,
     };
     let t0 = std::time::Instant::now();
     let run = simulate(&setup, |_, _| {}).expect("run");

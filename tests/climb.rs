@@ -491,13 +491,18 @@ fn a_mesh_pipe_gives_the_same_run_as_the_generated_one() {
 }
 
 /// Issue 17's honest climb metrics, checked against independent
-/// computations from the output files: a noisy truth in a snug elbow
-/// stalls, and the outcome says so.
+/// computations from the output files: a very noisy truth in a snug elbow
+/// (ten times estimate-climb's white actuator noise) stalls, and the
+/// outcome says so.
 #[test]
 fn outcome_reports_stalls_progress_and_success_honestly() {
     use kresling::contact::ModelKind;
     use kresling::output::outcome::{CycleEnd, RunStatus};
     let (path, mut t) = noisy_snug_elbow_table(false);
+    t["truth"]
+        .as_table_mut()
+        .unwrap()
+        .insert("actuator_noise".into(), toml::Value::Float(5e-5));
     let path = path.as_path();
     let noisy = kresling::config::scene::Scene::from_table(path, &t).unwrap();
     let (run, sum) = kresling::run::simulate(&noisy, ModelKind::Physics, |_, _| {}).unwrap();
@@ -559,7 +564,7 @@ fn outcome_reports_stalls_progress_and_success_honestly() {
 
 /// climb-elbow at radius 0.026 m with estimate-climb's actuator noise:
 /// the scene as a table, seed 5, with the open-loop scripted steer or with
-/// the retreat controller (which steers from its own estimate).
+/// the reach controller (which steers from its own estimate).
 fn noisy_snug_elbow(control: bool) -> Scene {
     let (path, t) = noisy_snug_elbow_table(control);
     Scene::from_table(&path, &t).unwrap()
@@ -581,35 +586,34 @@ fn noisy_snug_elbow_table(control: bool) -> (std::path::PathBuf, toml::Table) {
     if control {
         t["gait"].as_table_mut().unwrap().remove("steer");
         let mut c = toml::Table::new();
-        c.insert("law".into(), toml::Value::String("retreat".into()));
-        c.insert("retreat".into(), toml::Value::Float(0.5));
+        c.insert("law".into(), toml::Value::String("reach".into()));
         t.insert("control".into(), toml::Value::Table(c));
     }
     (path.to_path_buf(), t)
 }
 
-/// Issue 17's stall case: open loop, 33 of 40 cycles stall and the robot
-/// barely moves; the retreat controller recovers from the stalls and
-/// climbs, with every command inside the tendon range and no more
-/// penetration than the open loop's contact tolerance allows.
+/// Issue 17's stall case: open loop, the noisy truth bends short of the
+/// wall, anchors in mid-air and wedges, and the run fails (0.173 m against
+/// 0.679 m noise-free); the reach controller (adaptive bend gains, lift-off
+/// after a stall, steering from its own estimate) climbs more than twice as
+/// far, with every command inside the tendon range and no more
+/// penetration than the contact tolerance allows.
 #[test]
-fn retreat_controller_recovers_the_stalled_elbow() {
-    use kresling::output::outcome::RunStatus;
+fn reach_controller_climbs_the_noisy_snug_elbow() {
     let open = noisy_snug_elbow(false);
     let (_, so) = run::simulate(&open, ModelKind::Physics, |_, _| {}).unwrap();
     let oo = so.outcome.unwrap();
-    assert!(oo.stalled_cycles >= 30, "open loop: {oo:?}");
-    assert_eq!(oo.status, RunStatus::Stalled);
+    assert!(!oo.success && oo.stalled_cycles >= 8, "open loop: {oo:?}");
     let closed = noisy_snug_elbow(true);
     let (run, sc) = run::simulate(&closed, ModelKind::Physics, |_, _| {}).unwrap();
     let oc = sc.outcome.unwrap();
+    assert!(oc.stalled_cycles < oo.stalled_cycles, "closed loop: {oc:?}");
     assert!(
-        oc.stalled_cycles * 3 < oo.stalled_cycles,
-        "closed loop: {oc:?}"
+        oc.success && oc.status == kresling::output::outcome::RunStatus::Climbed,
+        "{oc:?}"
     );
-    assert!(oc.success && oc.status == RunStatus::Climbed, "{oc:?}");
     assert!(
-        oc.progress > 4.0 * oo.progress,
+        oc.progress > 1.5 * oo.progress,
         "{} vs {}",
         oc.progress,
         oo.progress
@@ -645,6 +649,7 @@ fn two_truths_with_the_same_readings_get_the_same_commands() {
         truth.insert("tendon_radius_scale".into(), toml::Value::Float(scale));
         t.insert("truth".into(), toml::Value::Table(truth));
         let mut c = toml::Table::new();
+        c.insert("law".into(), toml::Value::String("reach".into()));
         c.insert("retreat".into(), toml::Value::Float(0.5));
         t.insert("control".into(), toml::Value::Table(c));
         let s = Scene::from_table(path, &t).unwrap_or_else(|e| panic!("{e}"));
@@ -664,4 +669,55 @@ fn two_truths_with_the_same_readings_get_the_same_commands() {
         (top(&a) - top(&b)).norm() > 1e-3,
         "the truths did not differ"
     );
+}
+
+/// The reach law's lift-off ([`kresling::control::lift_body`]): after the
+/// lift, the body moves off the wall by `lift` to first order, measured
+/// here by moving the lengths a small step toward the new target and
+/// projecting the body's displacement on the wall's inward normal; a target
+/// that already lifts the body that far is left alone.
+#[test]
+fn lift_moves_the_stalled_body_off_the_wall_by_the_lift() {
+    use kresling::control::{ControlInput, body_position, lift_body};
+    use kresling::locomotion::gait::End;
+    let s = scene("climb-elbow");
+    let pipe = s.pipe.as_ref().unwrap().geometry.as_ref().unwrap();
+    let planned = s.gait.cycles[0].tendons.clone();
+    // a shape at the start of cycle A: lengths of cycle D's target
+    let commanded = s.gait.cycles[3].tendons.clone();
+    let layout = kresling::locomotion::body::BodyLayout::new(&s.model);
+    let top = layout.top();
+    for (anchored, b) in [(End::Bottom, top), (End::Bottom, top - 1), (End::Top, 0)] {
+        let input = ControlInput {
+            cycle: 5,
+            planned: &planned,
+            commanded: &commanded,
+            anchored,
+            estimate: s.initial,
+            history: &[],
+            model: &s.model,
+            pipe: Some(pipe),
+        };
+        // no change at all: the lift alone
+        let mut target = commanded.clone();
+        lift_body(&input, pipe, b, 2e-3, &mut target);
+        let p0 = body_position(&input, &commanded, b).unwrap();
+        let c = pipe.closest(&nalgebra::Point3::from(p0));
+        let r = c.point.coords - p0;
+        let n = (r - c.tangent * c.tangent.dot(&r)).normalize();
+        let h = 1e-3;
+        let step: Vec<[f64; 3]> = commanded
+            .iter()
+            .zip(&target)
+            .map(|(u, t)| [0, 1, 2].map(|i| u[i] + h * (t[i] - u[i])))
+            .collect();
+        let p1 = body_position(&input, &step, b).unwrap();
+        let lift = n.dot(&(p1 - p0)) / h;
+        assert!((lift - 2e-3).abs() < 1e-4, "body {b}: lift {lift}");
+        assert!(target != commanded);
+        // a target that already lifts that much is left alone
+        let mut again = target.clone();
+        lift_body(&input, pipe, b, 1e-3, &mut again);
+        assert_eq!(again, target);
+    }
 }

@@ -545,3 +545,71 @@ fn friction_threshold_agrees_with_the_quasi_static_estimate() {
         }
     }
 }
+
+/// Issue 17 in the dynamic model: the reach controller drives the joints to
+/// the preload. With `anchor_force` raised to 4.5 N the open-loop gait's
+/// anchoring bends never press that hard (no switch in 6 strides); the
+/// controller raises the bend gain of each anchoring cycle that did not
+/// anchor until the free end presses 4.5 N, and the ends switch. Every
+/// command stays inside the tendon range.
+#[test]
+fn reach_controller_brings_the_dynamic_free_end_to_its_preload() {
+    use kresling::contact::ModelKind;
+    let path = Path::new("scenes/climb-straight-dynamic.toml");
+    let mut t: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    t["contact"]
+        .as_table_mut()
+        .unwrap()
+        .insert("anchor_force".into(), toml::Value::Float(4.5));
+    let open = kresling::config::scene::Scene::from_table(path, &t).unwrap();
+    let mut c = toml::Table::new();
+    c.insert("law".into(), toml::Value::String("reach".into()));
+    t.insert("control".into(), toml::Value::Table(c));
+    let closed = kresling::config::scene::Scene::from_table(path, &t).unwrap();
+    let (_, so) = kresling::run::simulate(&open, ModelKind::Dynamic, |_, _| {}).unwrap();
+    let (rc, sc) = kresling::run::simulate(&closed, ModelKind::Dynamic, |_, _| {}).unwrap();
+    assert_eq!(so.switches, 0, "open loop switched");
+    assert!(sc.switches >= 4, "closed loop: {} switches", sc.switches);
+    let d = rc.dynamics.as_ref().unwrap();
+    assert!(!d.fell);
+    // every halt is a free end pressing at least anchor_force (from the
+    // event the loop writes at the halt)
+    let halts: Vec<_> = rc
+        .events
+        .iter()
+        .filter(|e| e.kind == kresling::locomotion::sim::EventKind::Halt)
+        .collect();
+    assert_eq!(halts.len(), sc.switches);
+    for e in &halts {
+        let f: f64 = e
+            .detail
+            .split_whitespace()
+            .find_map(|w| w.parse().ok())
+            .expect("force in the halt event");
+        assert!(f >= 4.5, "{}", e.detail);
+    }
+    // the controller bent further than the plan, inside the range
+    let planned = closed
+        .gait
+        .cycles
+        .iter()
+        .map(|c| bend(&c.tendons[2]))
+        .fold(0.0, f64::max);
+    let commanded = rc
+        .samples
+        .iter()
+        .map(|s| bend(&s.commanded[2]))
+        .fold(0.0, f64::max);
+    assert!(commanded > 1.05 * planned, "{commanded} vs {planned}");
+    for s in &rc.samples {
+        for (u, sec) in s.commanded.iter().zip(&closed.model.sections) {
+            let [lo, hi] = sec.tendon_range;
+            assert!(u.iter().all(|l| (lo..=hi).contains(l)), "{u:?}");
+        }
+    }
+}
+
+/// A section's bend as the spread of its tendon lengths (m).
+fn bend(u: &[f64; 3]) -> f64 {
+    u.iter().fold(f64::MIN, |a, &b| a.max(b)) - u.iter().fold(f64::MAX, |a, &b| a.min(b))
+}

@@ -728,8 +728,19 @@ fn bad_control_fields_exit_2_naming_them() {
     ] {
         assert!(err.contains(want), "wanted {want:?} in: {err}");
     }
-    let p = small_scene_with(tmp.path(), "[contact]", "[control]\n\n[contact]");
-    let (code, _, err) = kresling(&["run", p.to_str().unwrap(), "--contact", "dynamic"]);
+    let p = small_scene_with(
+        tmp.path(),
+        "[contact]",
+        "[control]\nlaw = \"reach\"\nreach_step = 0.0\naim = 1.5\nmax_gain = 0.5\nlift = 0.05\n\n[contact]",
+    );
+    let (code, _, err) = kresling(&["check", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("[control] section"), "{err}");
+    for want in [
+        "control.reach_step = 0.0: must be in (0, 1]",
+        "control.aim = 1.5: must be in (0, 1]",
+        "control.max_gain = 0.5: must be in [1, 10]",
+        "control.lift = 0.05: must be in [0, 0.02] m",
+    ] {
+        assert!(err.contains(want), "wanted {want:?} in: {err}");
+    }
 }

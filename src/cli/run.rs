@@ -184,13 +184,6 @@ pub fn run(a: RunArgs) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
-    if kind == ModelKind::Dynamic && scene.control.is_some() {
-        return Err(super::BadInput(format!(
-            "--contact dynamic: {} has a [control] section, which drives the kinematic contact models (analytic, physics) only",
-            a.scene.display()
-        ))
-        .into());
-    }
     scene.contact.model = kind;
     let dir = a
         .out

@@ -14,9 +14,15 @@
 //! top anchors, `A ← A·T(u)⁻¹` when the bottom does). It drifts with the
 //! truth's mismatch and noise; an online ESKF is the next step.
 //!
-//! [`Retreat`] is the one law so far (`[control] law = "retreat"`).
+//! Two laws: [`Retreat`] (`[control] law = "retreat"`: steering from the
+//! estimate, and a smaller bend after a stall) and [`Reach`] (`law =
+//! "reach"`: adaptive bend gains that bring the free disk to the wall, or
+//! in the dynamic model to its preload, whatever the calibration, and a
+//! lift-off after a stall). Both run in the kinematic loop
+//! ([`crate::locomotion::sim`]) and the dynamic one
+//! ([`crate::locomotion::dynamic`]).
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 
 use crate::config::model::RobotModel;
 use crate::geometry::pipe::Pipe;
@@ -25,12 +31,23 @@ use crate::locomotion::gait::End;
 use crate::locomotion::sim::steer::steer_target;
 
 /// What a cycle told the robot (its contact events).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleFeedback {
     /// Gait samples the cycle took.
     pub samples: usize,
     /// A new contact halted it.
     pub halted: bool,
+    /// The free end disk's contact halted it (the free disk reached the
+    /// wall).
+    pub reached: bool,
+    /// The end that was anchored during the cycle.
+    pub anchored: End,
+    /// How far through its stroke the cycle ended (the interpolation
+    /// parameter, 0–1; 1 for a completed cycle).
+    pub param: f64,
+    /// The body whose contact halted it (body order of
+    /// [`crate::locomotion::body`]), if the loop reports one.
+    pub halt_body: Option<usize>,
 }
 
 /// Everything a controller may use to choose a cycle's targets; no truth.
@@ -72,6 +89,14 @@ pub struct ControlSpec {
     pub retreat: f64,
     /// [`Retreat::stall_samples`] (the scene's `[outcome] stall_samples`).
     pub stall_samples: usize,
+    /// [`Reach::step`].
+    pub reach_step: f64,
+    /// [`Reach::max_gain`].
+    pub max_gain: f64,
+    /// [`Reach::aim`].
+    pub aim: f64,
+    /// [`Reach::lift`].
+    pub lift: f64,
     /// Steer along the pipe map from the estimate.
     pub steer: bool,
 }
@@ -81,6 +106,8 @@ pub struct ControlSpec {
 pub enum Law {
     /// [`Retreat`].
     Retreat,
+    /// [`Reach`].
+    Reach,
 }
 
 impl ControlSpec {
@@ -92,6 +119,17 @@ impl ControlSpec {
                 stall_samples: self.stall_samples,
                 steer: self.steer,
             }),
+            Law::Reach => Box::new(Reach::new(
+                Retreat {
+                    retreat: self.retreat,
+                    stall_samples: self.stall_samples,
+                    steer: self.steer,
+                },
+                self.reach_step,
+                self.max_gain,
+                self.aim,
+                self.lift,
+            )),
         }
     }
 }
@@ -124,15 +162,19 @@ impl Controller for Retreat {
     }
 
     fn targets(&mut self, input: &ControlInput<'_>) -> Vec<Tendons> {
+        self.shaped(input, input.planned)
+    }
+}
+
+impl Retreat {
+    /// The retreat law applied to `planned` (in place of the open-loop
+    /// targets).
+    fn shaped(&self, input: &ControlInput<'_>, planned: &[Tendons]) -> Vec<Tendons> {
         let mut out = match (self.steer, input.pipe) {
-            (true, Some(pipe)) => steer_target(
-                input.model,
-                pipe,
-                input.anchored,
-                &input.estimate,
-                input.planned,
-            ),
-            _ => input.planned.to_vec(),
+            (true, Some(pipe)) => {
+                steer_target(input.model, pipe, input.anchored, &input.estimate, planned)
+            }
+            _ => planned.to_vec(),
         };
         let stalled = input
             .history
@@ -153,6 +195,217 @@ impl Controller for Retreat {
             }
         }
         out
+    }
+}
+
+/// Scales each section's bend by `gain` about its mean length (the mean,
+/// the stroke, is kept).
+fn scale_bend(targets: &[Tendons], gain: f64) -> Vec<Tendons> {
+    targets
+        .iter()
+        .map(|t| {
+            let mean = (t[0] + t[1] + t[2]) / 3.0;
+            t.map(|l| mean + (l - mean) * gain)
+        })
+        .collect()
+}
+
+/// Reach the wall at the end of the stroke, whatever the calibration:
+/// [`Retreat`] on bend gains that adapt to the unknown robot.
+///
+/// In the kinematic contact models a cycle halts at the first touch, so the
+/// free disk anchors where it touches: its clearance target is zero, and
+/// what matters is *when* in the stroke it gets there. Too little bend (the
+/// truth bends less than the model, or the estimate steered it short) and
+/// the cycle completes with the disk in mid-air, where it anchors anyway;
+/// too much and it touches early and cuts the stroke (the axial extension
+/// or contraction) short. The law keeps one gain `g` per distinct planned
+/// target (start 1) and, after each cycle with that target:
+///
+/// * completed without a touch: `g ← g·(1 + step)`;
+/// * halted by the free disk at stroke fraction `a < aim`: `g ← g·a / aim`
+///   (the lateral reach is about linear in the gain, so the next touch
+///   comes near `aim`);
+/// * halted by another body: `g` is kept (the bend is not what stopped it);
+///
+/// always within `[1 / max_gain, max_gain]`. A cycle's planned bend is
+/// scaled by its `g` about each section's mean length ([`scale_bend`]),
+/// then shaped by [`Retreat`] (steering from the estimate, halt recovery,
+/// clamping to the tendon range).
+///
+/// **In the dynamic model** the free end anchors when its wall force reaches
+/// `contact.anchor_force`, so "touched" reads "pressed with the preload":
+/// a cycle that ends without anchoring raises its gain until the bend
+/// presses hard enough, whatever the stiffness or calibration of the truth.
+/// (The dynamic loop reports no halting body, so it has no lift-off.)
+///
+/// **Lift-off after a stall.** A stall (a halt within `stall_samples`)
+/// means that the cycle's first motion pushed a body that rests at the wall
+/// deeper into it: an end disk tilted into the wall, wedged there. Replaying
+/// the gait repeats the stall every time that end is free. So after a stall
+/// by body `b`, the next cycle with the same end free gets a lift: with the
+/// nominal model placed at the estimated anchor, `p_b(u)` the position of
+/// `b`, `J = ∂p_b/∂u` (central differences) and `n` the wall's inward
+/// normal at `p_b` from the pipe map, the cycle's change `d = target − u`
+/// moves `b` along `n` by `s = nᵀJd`; when `s < lift` the target gets
+/// `(lift − s)·g/|g|²` with `g = Jᵀn`, the smallest change of the lengths
+/// that makes the first-order lift `lift` (m). Then the targets are clamped
+/// to the tendon range again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reach {
+    /// The steering, halt recovery and clamping.
+    pub retreat: Retreat,
+    /// Relative gain increase after a cycle that did not reach (> 0).
+    pub step: f64,
+    /// Largest gain (≥ 1); the smallest is its inverse.
+    pub max_gain: f64,
+    /// The stroke fraction at which the free disk should touch (0–1).
+    pub aim: f64,
+    /// The lift (m) of a body that stalled a cycle, over the next cycle
+    /// with its end free (0: no lift).
+    pub lift: f64,
+    /// The end that was free and the body that stalled its cycle.
+    pending: Option<(End, usize)>,
+    /// The gains, one per distinct planned target.
+    pub gains: Vec<(Vec<Tendons>, f64)>,
+    /// The planned target of the last cycle (its gain's key).
+    last: Option<usize>,
+}
+
+impl Reach {
+    /// A reach law with no history.
+    pub fn new(retreat: Retreat, step: f64, max_gain: f64, aim: f64, lift: f64) -> Self {
+        Self {
+            retreat,
+            step,
+            max_gain,
+            aim,
+            lift,
+            pending: None,
+            gains: Vec::new(),
+            last: None,
+        }
+    }
+}
+
+impl Controller for Reach {
+    fn name(&self) -> &'static str {
+        "reach"
+    }
+
+    fn targets(&mut self, input: &ControlInput<'_>) -> Vec<Tendons> {
+        if let (Some(k), Some(fb)) = (self.last, input.history.last()) {
+            let g = &mut self.gains[k].1;
+            if !fb.halted {
+                *g *= 1.0 + self.step;
+            } else if fb.reached && fb.param < self.aim {
+                *g *= fb.param.max(1e-3) / self.aim;
+            }
+            *g = g.clamp(1.0 / self.max_gain, self.max_gain);
+        }
+        if let Some(fb) = input.history.last()
+            && fb.halted
+            && fb.samples <= self.retreat.stall_samples
+            && let Some(b) = fb.halt_body
+        {
+            self.pending = Some((fb.anchored.other(), b));
+        }
+        let k = match self.gains.iter().position(|(p, _)| p == input.planned) {
+            Some(k) => k,
+            None => {
+                self.gains.push((input.planned.to_vec(), 1.0));
+                self.gains.len() - 1
+            }
+        };
+        self.last = Some(k);
+        let planned = scale_bend(input.planned, self.gains[k].1);
+        let mut out = self.retreat.shaped(input, &planned);
+        if let (Some((free, b)), Some(pipe)) = (self.pending, input.pipe)
+            && free == input.anchored.other()
+            && self.lift > 0.0
+        {
+            self.pending = None;
+            lift_body(input, pipe, b, self.lift, &mut out);
+        }
+        out
+    }
+}
+
+/// The estimated world position of body `b` (its capsule's midpoint) for
+/// lengths `u`, with the nominal model placed at the estimated anchor.
+pub fn body_position(input: &ControlInput<'_>, u: &[Tendons], b: usize) -> Option<Vector3<f64>> {
+    let sections = &input.model.sections;
+    let base = match input.anchored {
+        End::Bottom => input.estimate,
+        End::Top => input.estimate * kinematics::tip(sections, u).ok()?.inverse(),
+    };
+    let chain = kinematics::forward(sections, u, &base).ok()?;
+    let mut caps = Vec::new();
+    crate::locomotion::body::capsules(input.model, &chain, &mut caps);
+    let c = caps.get(b)?;
+    Some((c.a.coords + c.b.coords) * 0.5)
+}
+
+/// Adds to `target` the smallest length change that lifts body `b` off the
+/// wall by `lift` (m) to first order over the cycle ([`Reach`]), then
+/// clamps to the tendon range.
+pub fn lift_body(
+    input: &ControlInput<'_>,
+    pipe: &Pipe,
+    b: usize,
+    lift: f64,
+    target: &mut [Tendons],
+) {
+    let u0 = input.commanded;
+    let Some(p0) = body_position(input, u0, b) else {
+        return;
+    };
+    let c = pipe.closest(&nalgebra::Point3::from(p0));
+    let radial = c.point.coords - p0;
+    let inward = radial - c.tangent * c.tangent.dot(&radial);
+    if inward.norm() < 1e-9 {
+        return;
+    }
+    let n = inward.normalize();
+    // g = Jᵀn by central differences, one tendon at a time
+    const H: f64 = 1e-6;
+    let mut g = vec![[0.0; 3]; u0.len()];
+    let mut u = u0.to_vec();
+    for k in 0..u0.len() {
+        for i in 0..3 {
+            u[k][i] = u0[k][i] + H;
+            let plus = body_position(input, &u, b);
+            u[k][i] = u0[k][i] - H;
+            let minus = body_position(input, &u, b);
+            u[k][i] = u0[k][i];
+            let (Some(plus), Some(minus)) = (plus, minus) else {
+                return;
+            };
+            g[k][i] = n.dot(&(plus - minus)) / (2.0 * H);
+        }
+    }
+    let dot = |x: &[Tendons], y: &[Tendons]| -> f64 {
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .sum()
+    };
+    let d: Vec<Tendons> = target
+        .iter()
+        .zip(u0)
+        .map(|(t, u)| [t[0] - u[0], t[1] - u[1], t[2] - u[2]])
+        .collect();
+    let s = dot(&g, &d);
+    let gg = dot(&g, &g);
+    if s >= lift || gg < 1e-12 {
+        return;
+    }
+    let lambda = (lift - s) / gg;
+    for ((t, gk), sec) in target.iter_mut().zip(&g).zip(&input.model.sections) {
+        let [lo, hi] = sec.tendon_range;
+        for i in 0..3 {
+            t[i] = (t[i] + lambda * gk[i]).clamp(lo, hi);
+        }
     }
 }
 

@@ -94,6 +94,16 @@ pub struct DynamicSetup<'a> {
     pub height_origin: Point3<f64>,
     /// Unit axis of "height" (the pipe's axis at its start).
     pub height_axis: Vector3<f64>,
+    /// Actuator error of the truth, if any: the joints are driven by the
+    /// true lengths (commanded plus error), as in the kinematic loop.
+    pub actuator: Option<crate::locomotion::sim::Actuator>,
+    /// A closed-loop controller ([`crate::control`]): its spec, the pipe
+    /// map and the nominal model it plans with. `None`: the open-loop gait.
+    pub control: Option<(
+        crate::control::ControlSpec,
+        Option<&'a Pipe>,
+        &'a RobotModel,
+    )>,
 }
 
 /// A failure of the dynamic loop (bad settings reach here as errors of the
@@ -125,6 +135,9 @@ struct State<'a> {
     contacts: Vec<LinkContact>,
     forces: Vec<BodyForce>,
     commanded: Vec<Tendons>,
+    /// The true lengths of the commanded ones (through the actuator error).
+    truth: Vec<Tendons>,
+    act: Option<crate::locomotion::sim::actuator::ActuatorState>,
     anchored: End,
     run: Run,
     rec: DynamicRecord,
@@ -221,11 +234,47 @@ pub fn simulate(
     st.phase_start = (0, st.disk_height(End::Bottom));
     st.release(End::Top);
     let total = setup.gait.cycles.len();
+    let mut ctl = setup
+        .control
+        .map(|(spec, pipe, nominal)| (spec.build(), pipe, nominal));
+    // what the controller knows: the start pose, then dead reckoning at
+    // every switch (a cycle that does not anchor keeps its anchor)
+    let mut estimate = setup.initial;
+    let mut history: Vec<crate::control::CycleFeedback> = Vec::new();
     for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
         st.cycle = ci + 1;
-        let anchored = st.run_cycle(&cyc.tendons, cyc.samples);
+        let first = st.run.samples.len();
+        let target = match ctl.as_mut() {
+            Some((c, pipe, nominal)) => c.targets(&crate::control::ControlInput {
+                cycle: st.cycle,
+                planned: &cyc.tendons,
+                commanded: &st.commanded,
+                anchored: st.anchored,
+                estimate,
+                history: &history,
+                model: nominal,
+                pipe: *pipe,
+            }),
+            None => cyc.tendons.clone(),
+        };
+        let was = st.anchored;
+        let anchored = st.run_cycle(&target, cyc.samples);
         if st.rec.fell {
             break;
+        }
+        if let Some((_, _, nominal)) = ctl.as_ref() {
+            history.push(crate::control::CycleFeedback {
+                samples: st.run.samples.len() - first,
+                halted: anchored,
+                // the free end anchors by its own normal force: the preload
+                reached: anchored,
+                anchored: was,
+                param: st.param,
+                halt_body: None,
+            });
+            if anchored {
+                estimate = crate::control::rebase(nominal, &estimate, was, &st.commanded);
+            }
         }
         if anchored {
             st.switch(true);
@@ -302,7 +351,11 @@ impl<'a> State<'a> {
             caps: Vec::new(),
             contacts: Vec::new(),
             forces: Vec::new(),
+            truth: placed.clone(),
             commanded: placed,
+            act: setup.actuator.map(|a| {
+                crate::locomotion::sim::actuator::ActuatorState::new(a, model.sections.len())
+            }),
             anchored: End::Bottom,
             run: Run {
                 layout: BodyLayout { ids, section },
@@ -361,6 +414,7 @@ impl<'a> State<'a> {
             self.rec.steps += 1;
         }
         self.commanded = self.setup.initial_tendons.clone();
+        self.truth = self.commanded.clone();
         self.targets = end;
         self.world.set_targets(&self.targets);
         let start_height = self.axial(&self.world.center_of_mass());
@@ -448,14 +502,22 @@ impl<'a> State<'a> {
         std::mem::swap(&mut self.targets, &mut self.next);
     }
 
-    /// Command `u` for the next sample.
+    /// Command `u` for the next sample (the joints get its true lengths:
+    /// one actuator draw per sample).
     fn command(&mut self, u: &[Tendons]) {
         self.commanded.clear();
         self.commanded.extend_from_slice(u);
+        match self.act.as_mut() {
+            Some(a) => {
+                a.advance(self.setup.gait.sample_period);
+                a.apply(self.setup.model, &self.commanded, &mut self.truth);
+            }
+            None => self.truth.clone_from(&self.commanded),
+        }
         let mut next = std::mem::take(&mut self.next);
         self.world
             .chain()
-            .targets(self.setup.model, &self.commanded, &mut next);
+            .targets(self.setup.model, &self.truth, &mut next);
         self.next = next;
     }
 
@@ -522,7 +584,7 @@ impl<'a> State<'a> {
             cycle: self.cycle,
             param: self.param,
             anchored: self.anchored,
-            tendons: self.commanded.clone(),
+            tendons: self.truth.clone(),
             commanded: self.commanded.clone(),
             bottom: self.poses[0],
             top: self.poses[top] * nalgebra::Translation3::new(0.0, 0.0, l_top),

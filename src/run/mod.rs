@@ -103,17 +103,20 @@ pub fn simulate(
 ) -> Result<(Run, Summary), RunError> {
     let (run, mut summary) = simulate_plain(scene, kind, progress)?;
     let cycles = outcome::cycles(scene, &run);
-    let reference = match (scene.outcome.reference_progress, &summary.dynamics) {
-        (Some(r), _) => r,
-        // the dynamic model has no actuator noise: its open-loop,
-        // noise-free progress without slip is the ideal inchworm's
-        (None, Some(d)) => d.kinematic_progress,
-        (None, None) => match noise_free(scene, kind) {
+    let reference = match scene.outcome.reference_progress {
+        Some(r) => r,
+        None => match noise_free(scene, kind) {
             Some(clean) => {
                 let (r, _) = simulate_plain(&clean, kind, |_, _| {})?;
                 outcome::progress_of(&clean, &r)
             }
-            None => outcome::progress_of(scene, &run),
+            // an open-loop, noise-free dynamic run is measured against the
+            // ideal inchworm of its own commands (no slip); a kinematic one
+            // is its own reference
+            None => match &summary.dynamics {
+                Some(d) => d.kinematic_progress,
+                None => outcome::progress_of(scene, &run),
+            },
         },
     };
     summary.outcome = Some(outcome::outcome(scene, &run, &cycles, reference));
@@ -122,16 +125,14 @@ pub fn simulate(
 
 /// The open-loop, noise-free version of the scene that success is
 /// measured against, when the run is not already that: without actuator
-/// noise (the kinematic models; the dynamic model drives its joints with
-/// the commanded lengths and is measured against its ideal inchworm), and
-/// without `[control]` (a controller that steers from the estimate is
-/// compared with the open-loop gait steered along the pipe map).
-fn noise_free(scene: &Scene, kind: ModelKind) -> Option<Scene> {
-    let noisy = kind != ModelKind::Dynamic
-        && scene
-            .truth
-            .as_ref()
-            .is_some_and(|t| t.actuator_noise > 0.0 || t.actuator_walk > 0.0);
+/// noise, and without `[control]` (a controller that steers from the
+/// estimate is compared with the open-loop gait steered along the pipe
+/// map). The same contact model runs it.
+fn noise_free(scene: &Scene, _kind: ModelKind) -> Option<Scene> {
+    let noisy = scene
+        .truth
+        .as_ref()
+        .is_some_and(|t| t.actuator_noise > 0.0 || t.actuator_walk > 0.0);
     if !noisy && scene.control.is_none() {
         return None;
     }
@@ -154,12 +155,6 @@ fn simulate_plain(
     kind: ModelKind,
     progress: impl FnMut(usize, usize),
 ) -> Result<(Run, Summary), RunError> {
-    if kind == ModelKind::Dynamic && scene.control.is_some() {
-        return Err(RunError::Unsupported(format!(
-            "{}: [control] drives the kinematic contact models (analytic, physics); the dynamic model runs the open-loop gait only",
-            scene.path.display()
-        )));
-    }
     let t0 = std::time::Instant::now();
     let run = if kind == ModelKind::Dynamic {
         dynamic::simulate(scene, progress)?

@@ -81,8 +81,11 @@
 //! reference_progress = 0.35  # m; default: the open-loop, noise-free run's
 //!
 //! [control]               # optional: closed-loop gait (crate::control)
-//! law = "retreat"         # halt recovery + steering from the estimate
-//! retreat = 0.5           # bend given up after a stalled cycle
+//! law = "reach"           # adaptive bend gains + halt recovery + steering from the estimate
+//! retreat = 0.0           # bend given up after a stalled cycle (retreat law: 0.5)
+//! reach_step = 0.5        # gain increase after a cycle that did not touch
+//! aim = 0.7               # stroke fraction at which the free disk should touch
+//! max_gain = 2.0          # gains stay in [1/max_gain, max_gain]
 //! steer = "estimate"      # or "none"
 //!
 //! [render]                # optional: see crate::config::render

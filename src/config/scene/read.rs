@@ -50,13 +50,6 @@ pub(super) fn read_scene(path: &Path, t: &Table<'_>) -> Option<Scene> {
     let world = read_world(t);
     let outcome = read_outcome(t);
     let control = read_control(t, gait.as_ref(), outcome.stall_samples);
-    if control.is_some() && contact.model == ModelKind::Dynamic {
-        t.problem(
-            "control",
-            "[control]",
-            "drives the kinematic contact models (analytic, physics); the dynamic model runs the open-loop gait only",
-        );
-    }
     check_mesh_needs_physics(t, &contact, pipe.as_ref());
     // The dynamic model places a pressing shape with its bends relaxed until
     // it fits (`locomotion::dynamic`): the straight body must fit.

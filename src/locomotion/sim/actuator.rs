@@ -20,7 +20,7 @@ pub struct Actuator {
     pub seed: u64,
 }
 
-pub(super) struct ActuatorState {
+pub(crate) struct ActuatorState {
     spec: Actuator,
     rng: rand_chacha::ChaCha8Rng,
     walk: Vec<Tendons>,
@@ -33,7 +33,7 @@ pub(super) struct ActuatorState {
 }
 
 impl ActuatorState {
-    pub(super) fn new(spec: Actuator, sections: usize) -> Self {
+    pub(crate) fn new(spec: Actuator, sections: usize) -> Self {
         use rand::SeedableRng;
         // stream 1 of the scene seed is the actuator's
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
@@ -49,7 +49,7 @@ impl ActuatorState {
     }
 
     /// Draw the error of the next recorded sample.
-    pub(super) fn advance(&mut self, dt: f64) {
+    pub(crate) fn advance(&mut self, dt: f64) {
         use rand_distr::{Distribution, StandardNormal};
         let sw = self.spec.walk * dt.sqrt();
         // the error the robot actually had at the last recorded sample
@@ -73,7 +73,7 @@ impl ActuatorState {
     }
 
     /// Apply the current error to commanded lengths.
-    pub(super) fn apply(&self, model: &RobotModel, cmd: &[Tendons], out: &mut Vec<Tendons>) {
+    pub(crate) fn apply(&self, model: &RobotModel, cmd: &[Tendons], out: &mut Vec<Tendons>) {
         out.clear();
         let f = self.blend;
         out.extend(

@@ -149,9 +149,17 @@ pub fn simulate(
             continue;
         };
         if let Some((_, _, nominal)) = ctl.as_ref() {
+            let free = match run.anchored() {
+                crate::locomotion::gait::End::Bottom => layout.top(),
+                crate::locomotion::gait::End::Top => 0,
+            };
             history.push(crate::control::CycleFeedback {
                 samples: run.samples.len() - 1 - first,
                 halted: end.halt_link.is_some(),
+                reached: end.halt_link == Some(free),
+                anchored: run.anchored(),
+                param: end.a_end,
+                halt_body: end.halt_link,
             });
             estimate = crate::control::rebase(nominal, &estimate, run.anchored(), &end.u_end);
         }

@@ -14,6 +14,12 @@ use crate::locomotion::gait::{self, Bodies, Cycle, End, Gait, Profile};
 use super::actuator::ActuatorState;
 use super::{CycleOutcome, Event, EventKind, Rule, Sample, Setup, steer_target};
 
+/// Depth (m) a disarmed body must sink past its limit to halt a cycle: far
+/// below any physical depth, far above the rounding of a body that does not
+/// move (a body rigid with the anchored disk re-evaluates to within 1e-17 m
+/// of its depth, and without this margin halted every cycle at its start).
+const DEPTH_EPS: f64 = 1e-9;
+
 /// One contact evaluation: the shape of a configuration, the contact
 /// model's verdict on each body, and the true tendon lengths that made it.
 pub(super) struct Eval {
@@ -101,13 +107,9 @@ struct Halting {
 impl Halting {
     /// The halting state of a cycle that starts at `start` with body `free`
     /// free: bodies already within `rearm` of the wall are disarmed.
-    fn new(rule: Rule, free: usize, start: &Eval) -> Self {
-        let armed: Vec<bool> = start
-            .contacts
-            .iter()
-            .map(|c| c.clearance > rule.rearm)
-            .collect();
-        let start_pen: Vec<f64> = start.contacts.iter().map(|c| c.penetration).collect();
+    fn new(rule: Rule, free: usize, start: &[LinkContact]) -> Self {
+        let armed: Vec<bool> = start.iter().map(|c| c.clearance > rule.rearm).collect();
+        let start_pen: Vec<f64> = start.iter().map(|c| c.penetration).collect();
         Self {
             rule,
             free,
@@ -125,15 +127,18 @@ impl Halting {
 
     /// The body whose new contact halts the cycle at `e` (the one with the
     /// smallest clearance), if any.
-    fn trigger(&self, e: &Eval) -> Option<usize> {
+    fn trigger(&self, contacts: &[LinkContact]) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
-        for (b, c) in e.contacts.iter().enumerate() {
+        for (b, c) in contacts.iter().enumerate() {
             if !self.may_halt(b) || !c.in_contact {
                 continue;
             }
             // a disarmed body may sink by `tolerance` below min(its starting
-            // depth, `tolerance`): depths never ratchet past 2·tolerance
-            let limit = self.start_pen[b].min(self.rule.tolerance) + self.rule.tolerance;
+            // depth, `tolerance`): depths never ratchet past 2·tolerance (but
+            // for the bisection's overshoot, a few nm: a body that starts
+            // there and does not sink deeper does not halt)
+            let cap = self.start_pen[b].min(self.rule.tolerance) + self.rule.tolerance;
+            let limit = cap.max(self.start_pen[b]) + DEPTH_EPS;
             let new = self.armed[b] || c.penetration > limit;
             if new && best.is_none_or(|(_, cl)| c.clearance < cl) {
                 best = Some((b, c.clearance));
@@ -155,7 +160,7 @@ struct Step {
 /// and the body that halted it.
 pub(super) struct CycleEnd {
     e: Eval,
-    a_end: f64,
+    pub(super) a_end: f64,
     pub(super) u_end: Vec<Tendons>,
     pub(super) halt_link: Option<usize>,
 }
@@ -246,7 +251,7 @@ impl RunState {
                 self.act.as_ref(),
             )?;
         }
-        let mut halting = Halting::new(setup.rule, free, &self.start);
+        let mut halting = Halting::new(setup.rule, free, &self.start.contacts);
         let target = match setup.steer {
             Some((pipe, nominal)) if gait.profile == Profile::Exact => {
                 steer_target(nominal, pipe, self.anchored, &self.anchor, &cyc.tendons)
@@ -297,7 +302,7 @@ impl RunState {
             &self.lengths,
             self.act.as_ref(),
         )?;
-        let hit = halting.trigger(&e);
+        let hit = halting.trigger(&e.contacts);
         if hit.is_some() && setup.rule.refine && a > prev_a {
             let (best, hi) = self.bisect(gait, ev, halting, target, (prev_a, a))?;
             return Ok(match best {
@@ -340,7 +345,7 @@ impl RunState {
                 &self.lengths,
                 self.act.as_ref(),
             )?;
-            if let Some(b) = halting.trigger(&em) {
+            if let Some(b) = halting.trigger(&em.contacts) {
                 hi = mid;
                 best = Some((em, b));
             } else {
@@ -499,5 +504,60 @@ fn record(
         min_clearance,
         contact: e.contacts.iter().any(|c| c.in_contact),
         halted,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(depth: f64) -> LinkContact {
+        LinkContact {
+            clearance: -depth,
+            in_contact: true,
+            penetration: depth,
+        }
+    }
+
+    fn rule() -> Rule {
+        Rule {
+            bodies: Bodies::Whole,
+            refine: true,
+            tolerance: 4e-5,
+            rearm: 5e-5,
+        }
+    }
+
+    /// A disarmed body halts only when it sinks `tolerance` past
+    /// min(its starting depth, `tolerance`).
+    #[test]
+    fn a_disarmed_body_halts_when_it_sinks_past_its_limit() {
+        let h = Halting::new(rule(), 1, &[contact(1e-5), contact(0.0)]);
+        assert_eq!(h.trigger(&[contact(4.9e-5), contact(0.0)]), None);
+        assert_eq!(h.trigger(&[contact(5.1e-5), contact(0.0)]), Some(0));
+        // a body that starts at the cap (2·tolerance) may not sink further
+        let h = Halting::new(rule(), 1, &[contact(8e-5), contact(0.0)]);
+        assert_eq!(h.trigger(&[contact(8.1e-5), contact(0.0)]), Some(0));
+    }
+
+    /// The bisection leaves a halted body a few nm past the cap. In the
+    /// next cycle it starts there; if it does not move (it is rigid with the
+    /// anchored disk) it must not halt the cycle again, or the anchor flips
+    /// every sample with no stroke (seen in a noisy elbow: 31 of 40 cycles).
+    #[test]
+    fn a_body_past_the_cap_that_does_not_sink_does_not_halt() {
+        let past = 8e-5 + 3e-9;
+        let away = LinkContact {
+            clearance: 1e-3,
+            in_contact: false,
+            penetration: 0.0,
+        };
+        let h = Halting::new(rule(), 1, &[contact(past), away]);
+        // the same depth, up to rounding
+        assert_eq!(h.trigger(&[contact(past + 1e-17), away]), None);
+        // sinking deeper still halts
+        assert_eq!(h.trigger(&[contact(past + 1e-7), away]), Some(0));
+        // an armed body halts at its first contact
+        assert_eq!(h.trigger(&[contact(past), contact(1e-12)]), Some(1));
     }
 }
