@@ -28,48 +28,42 @@ pub(super) fn read_control(
         Some("reach") => Law::Reach,
         _ => Law::Retreat,
     };
-    let reach_step = match c.opt_f64("reach_step") {
-        Some(r) if r > 0.0 && r <= 1.0 => r,
-        Some(r) => {
-            c.problem("reach_step", num(r), "must be in (0, 1]");
-            0.5
-        }
-        None => 0.5,
-    };
-    let max_gain = match c.opt_f64("max_gain") {
-        Some(g) if (1.0..=10.0).contains(&g) => g,
-        Some(g) => {
-            c.problem("max_gain", num(g), "must be in [1, 10]");
-            2.0
-        }
-        None => 2.0,
-    };
-    let aim = match c.opt_f64("aim") {
-        Some(a) if a > 0.0 && a <= 1.0 => a,
-        Some(a) => {
-            c.problem("aim", num(a), "must be in (0, 1]");
-            0.7
-        }
-        None => 0.7,
-    };
-    let lift = match c.opt_f64("lift") {
-        Some(l) if (0.0..=0.02).contains(&l) => l,
-        Some(l) => {
-            c.problem("lift", num(l), "must be in [0, 0.02] m");
-            0.0
-        }
-        None => 0.003,
-    };
-    let retreat = match c.opt_f64("retreat") {
-        Some(r) if (0.0..=1.0).contains(&r) => r,
-        Some(r) => {
-            c.problem("retreat", num(r), "must be in [0, 1]");
-            0.5
-        }
-        // the reach law recovers by reaching; its retreat is opt-in
-        None if law == Law::Reach => 0.0,
-        None => 0.5,
-    };
+    // each field: its default, whether a value is allowed, the rule
+    let ranged =
+        |name: &'static str, default: f64, ok: fn(f64) -> bool, rule: &str| match c.opt_f64(name) {
+            Some(v) if ok(v) => v,
+            Some(v) => {
+                c.problem(name, num(v), rule);
+                default
+            }
+            None => default,
+        };
+    let reach_step = ranged(
+        "reach_step",
+        0.5,
+        |v| v > 0.0 && v <= 1.0,
+        "must be in (0, 1]",
+    );
+    let max_gain = ranged(
+        "max_gain",
+        2.0,
+        |v| (1.0..=10.0).contains(&v),
+        "must be in [1, 10]",
+    );
+    let aim = ranged("aim", 0.7, |v| v > 0.0 && v <= 1.0, "must be in (0, 1]");
+    let lift = ranged(
+        "lift",
+        0.003,
+        |v| (0.0..=0.02).contains(&v),
+        "must be in [0, 0.02] m",
+    );
+    // the reach law recovers by reaching; its retreat is opt-in
+    let retreat = ranged(
+        "retreat",
+        if law == Law::Reach { 0.0 } else { 0.5 },
+        |v| (0.0..=1.0).contains(&v),
+        "must be in [0, 1]",
+    );
     let steer = c.opt_choice("steer", &["estimate", "none"]) != Some("none");
     if let Some(g) = gait {
         if g.profile != Profile::Exact {
