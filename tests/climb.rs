@@ -697,6 +697,7 @@ fn lift_moves_the_stalled_body_off_the_wall_by_the_lift() {
             history: &[],
             model: &s.model,
             pipe: Some(pipe),
+            preload: None,
         };
         // no change at all: the lift alone
         let mut target = commanded.clone();

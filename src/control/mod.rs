@@ -69,6 +69,10 @@ pub struct ControlInput<'a> {
     pub model: &'a RobotModel,
     /// The pipe map, if the scene has one with a centreline.
     pub pipe: Option<&'a Pipe>,
+    /// The preload at which the free end anchors (N) in the dynamic model
+    /// (`contact.anchor_force`); `None` in the kinematic models, where it
+    /// anchors at its first touch and every cycle switches the anchor.
+    pub preload: Option<f64>,
 }
 
 /// A gait controller: the target lengths of each cycle.
@@ -198,6 +202,11 @@ impl Retreat {
     }
 }
 
+/// A section's bend as the spread of its tendon lengths (m).
+fn bend(t: &Tendons) -> f64 {
+    t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2])
+}
+
 /// Scales each section's bend by `gain` about its mean length (the mean,
 /// the stroke, is kept).
 fn scale_bend(targets: &[Tendons], gain: f64) -> Vec<Tendons> {
@@ -233,11 +242,15 @@ fn scale_bend(targets: &[Tendons], gain: f64) -> Vec<Tendons> {
 /// then shaped by [`Retreat`] (steering from the estimate, halt recovery,
 /// clamping to the tendon range).
 ///
-/// **In the dynamic model** the free end anchors when its wall force reaches
-/// `contact.anchor_force`, so "touched" reads "pressed with the preload":
-/// a cycle that ends without anchoring raises its gain until the bend
-/// presses hard enough, whatever the stiffness or calibration of the truth.
-/// (The dynamic loop reports no halting body, so it has no lift-off.)
+/// **In the dynamic model** ([`ControlInput::preload`]) the free end anchors
+/// when its wall force reaches `contact.anchor_force`, and a cycle that
+/// does not anchor keeps its anchor (a stroke cycle, by design), so only an
+/// *anchoring move* that fails counts: a cycle that bends the free end's
+/// section further than it was bent at the cycle's start and ends without
+/// anchoring raises its gain, until the bend presses the preload whatever
+/// the stiffness or calibration of the truth. An early anchor is not
+/// lowered (the anchoring bend cuts no stroke short), and the dynamic loop
+/// reports no halting body, so it has no lift-off.
 ///
 /// **Lift-off after a stall.** A stall (a halt within `stall_samples`)
 /// means that the cycle's first motion pushed a body that rests at the wall
@@ -270,6 +283,9 @@ pub struct Reach {
     pub gains: Vec<(Vec<Tendons>, f64)>,
     /// The planned target of the last cycle (its gain's key).
     last: Option<usize>,
+    /// The last cycle bent its free end's section further (an anchoring
+    /// move, for the dynamic model's rule).
+    last_anchoring: bool,
 }
 
 impl Reach {
@@ -284,6 +300,7 @@ impl Reach {
             pending: None,
             gains: Vec::new(),
             last: None,
+            last_anchoring: false,
         }
     }
 }
@@ -296,9 +313,10 @@ impl Controller for Reach {
     fn targets(&mut self, input: &ControlInput<'_>) -> Vec<Tendons> {
         if let (Some(k), Some(fb)) = (self.last, input.history.last()) {
             let g = &mut self.gains[k].1;
-            if !fb.halted {
+            let dynamic = input.preload.is_some();
+            if !fb.halted && (!dynamic || self.last_anchoring) {
                 *g *= 1.0 + self.step;
-            } else if fb.reached && fb.param < self.aim {
+            } else if !dynamic && fb.reached && fb.param < self.aim {
                 *g *= fb.param.max(1e-3) / self.aim;
             }
             *g = g.clamp(1.0 / self.max_gain, self.max_gain);
@@ -318,6 +336,12 @@ impl Controller for Reach {
             }
         };
         self.last = Some(k);
+        let free_section = match input.anchored {
+            End::Bottom => input.planned.len() - 1,
+            End::Top => 0,
+        };
+        self.last_anchoring =
+            bend(&input.planned[free_section]) > bend(&input.commanded[free_section]) + 1e-6;
         let planned = scale_bend(input.planned, self.gains[k].1);
         let mut out = self.retreat.shaped(input, &planned);
         if let (Some((free, b)), Some(pipe)) = (self.pending, input.pipe)

@@ -254,6 +254,7 @@ pub fn simulate(
                 history: &history,
                 model: nominal,
                 pipe: *pipe,
+                preload: Some(setup.anchor_force),
             }),
             None => cyc.tendons.clone(),
         };

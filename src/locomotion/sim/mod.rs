@@ -135,6 +135,7 @@ pub fn simulate(
                     history: &history,
                     model: nominal,
                     pipe: *pipe,
+                    preload: None,
                 };
                 planned = crate::locomotion::gait::Cycle {
                     tendons: c.targets(&input),
