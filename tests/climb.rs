@@ -722,3 +722,60 @@ fn lift_moves_the_stalled_body_off_the_wall_by_the_lift() {
         assert_eq!(again, target);
     }
 }
+
+/// `control.csv` says what the controller knew: its anchor estimate is the
+/// nominal dead reckoning (recomputed here from the commanded lengths at
+/// each switch with the nominal forward kinematics), the `true_*` columns
+/// are the simulated anchored disk at the cycle's first sample, and `error`
+/// is their distance.
+#[test]
+fn control_csv_holds_the_dead_reckoned_estimate_and_its_error() {
+    use kresling::locomotion::gait::End;
+    let s = scene("climb-elbow-closed-loop");
+    let (run, _) = run::simulate(&s, ModelKind::Physics, |_, _| {}).unwrap();
+    let csv = kresling::output::tables::control_csv(&run);
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), s.gait.cycles.len());
+    let mut est = s.initial;
+    for (i, r) in rows.iter().enumerate() {
+        let f = |n: &str| r[col(n)].parse::<f64>().unwrap();
+        let first: usize = r[col("first_sample")].parse().unwrap();
+        let anchored = if r[col("anchored")] == "bottom" {
+            End::Bottom
+        } else {
+            End::Top
+        };
+        let e = nalgebra::Vector3::new(f("est_x"), f("est_y"), f("est_z"));
+        assert!(
+            (e - est.translation.vector).norm() < 1e-9,
+            "cycle {}",
+            i + 1
+        );
+        let x = &run.samples[first];
+        let truth = match anchored {
+            End::Bottom => x.bottom.translation.vector,
+            End::Top => x.top.translation.vector,
+        };
+        let t = nalgebra::Vector3::new(f("true_x"), f("true_y"), f("true_z"));
+        assert!((t - truth).norm() < 1e-12);
+        assert!((f("error") - (e - t).norm()).abs() < 1e-12);
+        // the next cycle starts from this one's last commanded lengths
+        if let Some(next) = rows.get(i + 1) {
+            let n: usize = next[col("first_sample")].parse().unwrap();
+            let u = &run.samples[n].commanded;
+            let tip = kresling::kinematics::tip(&s.model.sections, u).unwrap();
+            est = match anchored {
+                End::Bottom => est * tip,
+                End::Top => est * tip.inverse(),
+            };
+        }
+    }
+    // the estimate drifts from the truth (a noisy, miscalibrated robot)
+    let last = rows.last().unwrap();
+    assert!(last[col("error")].parse::<f64>().unwrap() > 1e-4);
+}

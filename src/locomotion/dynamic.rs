@@ -245,17 +245,28 @@ pub fn simulate(
         st.cycle = ci + 1;
         let first = st.run.samples.len();
         let target = match ctl.as_mut() {
-            Some((c, pipe, nominal)) => c.targets(&crate::control::ControlInput {
-                cycle: st.cycle,
-                planned: &cyc.tendons,
-                commanded: &st.commanded,
-                anchored: st.anchored,
-                estimate,
-                history: &history,
-                model: nominal,
-                pipe: *pipe,
-                preload: Some(setup.anchor_force),
-            }),
+            Some((c, pipe, nominal)) => {
+                let target = c.targets(&crate::control::ControlInput {
+                    cycle: st.cycle,
+                    planned: &cyc.tendons,
+                    commanded: &st.commanded,
+                    anchored: st.anchored,
+                    estimate,
+                    history: &history,
+                    model: nominal,
+                    pipe: *pipe,
+                    preload: Some(setup.anchor_force),
+                });
+                st.run.control.push(crate::locomotion::record::ControlStep {
+                    cycle: st.cycle,
+                    first_sample: first.saturating_sub(1),
+                    anchored: st.anchored,
+                    estimate,
+                    planned: cyc.tendons.clone(),
+                    target: target.clone(),
+                });
+                target
+            }
             None => cyc.tendons.clone(),
         };
         let was = st.anchored;
@@ -365,6 +376,7 @@ impl<'a> State<'a> {
                 cycles: Vec::new(),
                 evaluations: 0,
                 dynamics: None,
+                control: Vec::new(),
             },
             rec: DynamicRecord {
                 forces: Vec::new(),

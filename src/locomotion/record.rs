@@ -118,6 +118,26 @@ pub struct Run {
     /// Forces, slips and the outcome of a dynamic-model run
     /// ([`crate::locomotion::dynamic`]); `None` for the kinematic models.
     pub dynamics: Option<DynamicRecord>,
+    /// What a closed-loop controller chose, one entry per cycle (empty for
+    /// the open-loop gait).
+    pub control: Vec<ControlStep>,
+}
+
+/// One cycle of a closed-loop run: what the controller knew and chose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlStep {
+    /// Cycle (1-based).
+    pub cycle: usize,
+    /// The sample the cycle started from.
+    pub first_sample: usize,
+    /// The anchored end.
+    pub anchored: End,
+    /// The controller's estimate of the anchored disk's world pose.
+    pub estimate: Isometry3<f64>,
+    /// The open-loop targets of the cycle.
+    pub planned: Vec<Tendons>,
+    /// The targets the controller chose.
+    pub target: Vec<Tendons>,
 }
 
 /// The dynamic part of a run.

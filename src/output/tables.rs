@@ -173,6 +173,55 @@ pub fn bodies_csv(run: &Run, d: &crate::locomotion::record::DynamicRecord) -> St
     s
 }
 
+/// `control.csv` (closed loop): one row per cycle: `cycle, first_sample,
+/// anchored, est_x, est_y, est_z` (the controller's estimate of the
+/// anchored disk's position, m), `true_x, true_y, true_z` (the simulated
+/// anchored disk at the cycle's first sample, m), `error` (their distance,
+/// m), then per section k `planned_bend_s{k}` and `target_bend_s{k}` (the
+/// spread max − min of the open-loop and the chosen tendon lengths, m).
+pub fn control_csv(run: &Run) -> String {
+    let k = run.control.first().map_or(0, |c| c.planned.len());
+    let mut s =
+        String::from("cycle,first_sample,anchored,est_x,est_y,est_z,true_x,true_y,true_z,error");
+    for i in 1..=k {
+        let _ = write!(s, ",planned_bend_s{i}");
+    }
+    for i in 1..=k {
+        let _ = write!(s, ",target_bend_s{i}");
+    }
+    s.push('\n');
+    let bend = |t: &[f64; 3]| t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2]);
+    for c in &run.control {
+        let Some(x) = run.samples.get(c.first_sample) else {
+            continue;
+        };
+        let truth = match c.anchored {
+            End::Bottom => x.bottom.translation.vector,
+            End::Top => x.top.translation.vector,
+        };
+        let e = c.estimate.translation.vector;
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            c.cycle,
+            c.first_sample,
+            c.anchored.name(),
+            fmt_f(e.x),
+            fmt_f(e.y),
+            fmt_f(e.z),
+            fmt_f(truth.x),
+            fmt_f(truth.y),
+            fmt_f(truth.z),
+            fmt_f((e - truth).norm())
+        );
+        for t in c.planned.iter().chain(&c.target) {
+            let _ = write!(s, ",{}", fmt_f(bend(t)));
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// `cycles.csv`: `cycle,first_sample,last_sample,samples,progress,end`.
 pub fn cycles_csv(cycles: &[crate::output::outcome::CycleReport]) -> String {
     let mut out = String::from("cycle,first_sample,last_sample,samples,progress,end\n");

@@ -110,6 +110,55 @@ pub struct ForceRow {
     pub force: Vector3<f64>,
 }
 
+/// One row of `control.csv` (one per cycle of a closed-loop run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlRow {
+    /// Cycle (1-based).
+    pub cycle: usize,
+    /// Distance of the controller's anchor estimate from the simulated
+    /// anchored disk at the cycle's start (m).
+    pub error: f64,
+    /// Each section's planned bend (tendon spread, m).
+    pub planned_bend: Vec<f64>,
+    /// Each section's chosen bend (tendon spread, m).
+    pub target_bend: Vec<f64>,
+}
+
+/// Parse `control.csv` (columns `cycle`, `error`, `planned_bend_s{k}` and
+/// `target_bend_s{k}` for k = 1…`sections`; others are ignored).
+pub fn parse_control(
+    path: &Path,
+    text: &str,
+    sections: usize,
+) -> Result<Vec<ControlRow>, RenderError> {
+    let csv = Csv::parse(path, text)?;
+    let (cc, ce) = (csv.col("cycle")?, csv.col("error")?);
+    let names: Vec<(String, String)> = (1..=sections)
+        .map(|k| (format!("planned_bend_s{k}"), format!("target_bend_s{k}")))
+        .collect();
+    let cols: Vec<(usize, usize)> = names
+        .iter()
+        .map(|(p, t)| Ok((csv.col(p)?, csv.col(t)?)))
+        .collect::<Result<_, RenderError>>()?;
+    let mut out = Vec::with_capacity(csv.rows.len());
+    for (line, f) in &csv.rows {
+        let line = *line;
+        let mut planned_bend = Vec::with_capacity(sections);
+        let mut target_bend = Vec::with_capacity(sections);
+        for ((cp, ct), (np, nt)) in cols.iter().zip(&names) {
+            planned_bend.push(csv.f64_at(line, f, *cp, np)?);
+            target_bend.push(csv.f64_at(line, f, *ct, nt)?);
+        }
+        out.push(ControlRow {
+            cycle: csv.usize_at(line, f, cc, "cycle")?,
+            error: csv.f64_at(line, f, ce, "error")?,
+            planned_bend,
+            target_bend,
+        });
+    }
+    Ok(out)
+}
+
 /// Everything the renderer reads from a run folder.
 #[derive(Debug, Clone)]
 pub struct RunData {
@@ -131,6 +180,8 @@ pub struct RunData {
     pub estimates: Option<Vec<EstimateRow>>,
     /// `forces.csv`, if present (dynamic runs).
     pub forces: Option<Vec<ForceRow>>,
+    /// `control.csv`, if present (closed-loop runs).
+    pub control: Option<Vec<ControlRow>>,
 }
 
 fn read_text(path: &Path) -> Result<String, RenderError> {
@@ -586,6 +637,16 @@ impl RunData {
         } else {
             None
         };
+        let control_path = dir.join("control.csv");
+        let control = if control_path.is_file() {
+            Some(parse_control(
+                &control_path,
+                &read_text(&control_path)?,
+                scene.model.sections.len(),
+            )?)
+        } else {
+            None
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             scene,
@@ -596,6 +657,7 @@ impl RunData {
             summary,
             estimates,
             forces,
+            control,
         })
     }
 

@@ -165,13 +165,15 @@ pub enum ImageKind {
     Forces,
     /// 8d. Wall forces in 3D (dynamic runs in a pipe).
     Forces3d,
+    /// 8e. What the controller knew and chose (closed-loop runs).
+    Control,
     /// 9. The animation.
     Animation,
 }
 
 impl ImageKind {
     /// Every kind, in report order.
-    pub const ALL: [ImageKind; 13] = [
+    pub const ALL: [ImageKind; 14] = [
         ImageKind::Shape,
         ImageKind::Orientation,
         ImageKind::Trajectory,
@@ -184,6 +186,7 @@ impl ImageKind {
         ImageKind::Contacts,
         ImageKind::Forces,
         ImageKind::Forces3d,
+        ImageKind::Control,
         ImageKind::Animation,
     ];
 
@@ -202,6 +205,7 @@ impl ImageKind {
             ImageKind::Contacts => "contacts.png",
             ImageKind::Forces => "forces.png",
             ImageKind::Forces3d => "forces3d.png",
+            ImageKind::Control => "control.png",
             ImageKind::Animation => "climb.gif",
         }
     }
@@ -229,6 +233,9 @@ impl ImageKind {
             ImageKind::Forces3d => {
                 "the body along the simulated chain in the pipe at the sample of the largest total normal force, with the wall's force on every touching body"
             }
+            ImageKind::Control => {
+                "closed loop, per cycle: the controller's estimate of the anchored disk against the simulation, and the bend it chose over the planned one"
+            }
             ImageKind::Animation => "the climb, animated (anchored disk highlighted)",
         }
     }
@@ -243,6 +250,7 @@ impl ImageKind {
                 data.estimates.as_ref().is_some_and(|e| !e.is_empty())
             }
             ImageKind::Forces => data.forces.as_ref().is_some_and(|f| !f.is_empty()),
+            ImageKind::Control => data.control.as_ref().is_some_and(|c| !c.is_empty()),
             ImageKind::Forces3d => {
                 data.forces.as_ref().is_some_and(|f| !f.is_empty()) && data.scene.pipe.is_some()
             }
@@ -285,6 +293,7 @@ pub fn render_kind(kind: ImageKind, data: &RunData) -> Result<Vec<u8>, RenderErr
         ImageKind::Contacts => charts::contacts(data)?,
         ImageKind::Forces => charts::forces(data)?,
         ImageKind::Forces3d => scene3d::forces3d(data)?,
+        ImageKind::Control => charts::control(data, data.control.as_deref().unwrap_or(&[]))?,
         ImageKind::Animation => return gif::animation(data),
     };
     pic.png()

@@ -208,6 +208,12 @@ pub fn write_outputs(
         &dir.join("clearance.csv"),
         tables::clearance_csv(run).as_bytes(),
     )?;
+    if !run.control.is_empty() {
+        write(
+            &dir.join("control.csv"),
+            tables::control_csv(run).as_bytes(),
+        )?;
+    }
     if let Some(d) = &run.dynamics {
         write(
             &dir.join("forces.csv"),

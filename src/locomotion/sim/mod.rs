@@ -121,6 +121,7 @@ pub fn simulate(
     // what the controller knows: the start pose, then dead reckoning
     let mut estimate = setup.initial;
     let mut history: Vec<crate::control::CycleFeedback> = Vec::new();
+    let mut chosen = Vec::new();
     for (ci, cyc) in setup.gait.cycles.iter().enumerate() {
         let cycle = ci + 1;
         let planned;
@@ -137,8 +138,17 @@ pub fn simulate(
                     pipe: *pipe,
                     preload: None,
                 };
+                let target = c.targets(&input);
+                chosen.push(crate::locomotion::record::ControlStep {
+                    cycle,
+                    first_sample: run.samples.len() - 1,
+                    anchored: run.anchored(),
+                    estimate,
+                    planned: cyc.tendons.clone(),
+                    target: target.clone(),
+                });
                 planned = crate::locomotion::gait::Cycle {
-                    tendons: c.targets(&input),
+                    tendons: target,
                     samples: cyc.samples,
                 };
                 &planned
@@ -174,5 +184,6 @@ pub fn simulate(
         cycles: run.cycles,
         evaluations: ev.evaluations,
         dynamics: None,
+        control: chosen,
     })
 }

@@ -8,6 +8,7 @@
 //! child.
 
 mod compare;
+mod control;
 mod estimation;
 mod forces;
 mod height;
@@ -24,6 +25,7 @@ use super::{Pic, RenderError};
 use crate::locomotion::gait::End;
 
 pub use compare::compare;
+pub use control::control;
 pub use estimation::{estimation, rmse, rmse_chart};
 pub use forces::{C_FALL, C_THRESHOLD, ForceSeries, fall_sample, force_series, forces};
 pub use height::{anchored_spans, height};
