@@ -589,6 +589,7 @@ fn reach_controller_brings_the_dynamic_free_end_to_its_preload() {
         assert!(f >= 4.5, "{}", e.detail);
     }
     // the controller bent further than the plan, inside the range
+    use kresling::control::bend;
     let planned = closed
         .gait
         .cycles
@@ -607,9 +608,4 @@ fn reach_controller_brings_the_dynamic_free_end_to_its_preload() {
             assert!(u.iter().all(|l| (lo..=hi).contains(l)), "{u:?}");
         }
     }
-}
-
-/// A section's bend as the spread of its tendon lengths (m).
-fn bend(u: &[f64; 3]) -> f64 {
-    u.iter().fold(f64::MIN, |a, &b| a.max(b)) - u.iter().fold(f64::MAX, |a, &b| a.min(b))
 }

@@ -202,8 +202,8 @@ impl Retreat {
     }
 }
 
-/// A section's bend as the spread of its tendon lengths (m).
-fn bend(t: &Tendons) -> f64 {
+/// A section's bend as the spread of its tendon lengths, max − min (m).
+pub fn bend(t: &Tendons) -> f64 {
     t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2])
 }
 

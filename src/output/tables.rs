@@ -190,7 +190,6 @@ pub fn control_csv(run: &Run) -> String {
         let _ = write!(s, ",target_bend_s{i}");
     }
     s.push('\n');
-    let bend = |t: &[f64; 3]| t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2]);
     for c in &run.control {
         let Some(x) = run.samples.get(c.first_sample) else {
             continue;
@@ -215,7 +214,7 @@ pub fn control_csv(run: &Run) -> String {
             fmt_f((e - truth).norm())
         );
         for t in c.planned.iter().chain(&c.target) {
-            let _ = write!(s, ",{}", fmt_f(bend(t)));
+            let _ = write!(s, ",{}", fmt_f(crate::control::bend(t)));
         }
         s.push('\n');
     }

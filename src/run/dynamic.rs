@@ -52,14 +52,8 @@ pub fn simulate(scene: &Scene, progress: impl FnMut(usize, usize)) -> Result<Run
         release_force: d.release_force,
         height_origin: origin,
         height_axis: axis,
-        actuator: super::setup(scene).actuator,
-        control: scene.control.map(|c| {
-            (
-                c,
-                scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
-                &scene.model,
-            )
-        }),
+        actuator: super::actuator(scene),
+        control: super::control(scene),
     };
     // rapier's solver has panicked on its own bookkeeping (a stale contact
     // reference) when a body slid out of the end of the wall mesh; the loop

@@ -57,18 +57,41 @@ pub enum RunError {
     },
 }
 
+/// The truth's actuator error, if the scene has any (both loops use it).
+pub(crate) fn actuator(scene: &Scene) -> Option<sim::Actuator> {
+    scene.truth.as_ref().and_then(|t| {
+        (t.actuator_noise > 0.0 || t.actuator_walk > 0.0).then_some(sim::Actuator {
+            noise: t.actuator_noise,
+            walk: t.actuator_walk,
+            seed: scene.seed,
+        })
+    })
+}
+
+/// The scene's controller, if any: its spec, the pipe map and the nominal
+/// model it plans with (both loops use it).
+pub(crate) fn control(
+    scene: &Scene,
+) -> Option<(
+    crate::control::ControlSpec,
+    Option<&crate::geometry::pipe::Pipe>,
+    &crate::config::model::RobotModel,
+)> {
+    scene.control.map(|c| {
+        (
+            c,
+            scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
+            &scene.model,
+        )
+    })
+}
+
 /// The setup of a scene's simulation.
 pub fn setup(scene: &Scene) -> Setup<'_> {
     let (origin, axis) = scene.height_frame();
     Setup {
         model: scene.truth_model(),
-        actuator: scene.truth.as_ref().and_then(|t| {
-            (t.actuator_noise > 0.0 || t.actuator_walk > 0.0).then_some(sim::Actuator {
-                noise: t.actuator_noise,
-                walk: t.actuator_walk,
-                seed: scene.seed,
-            })
-        }),
+        actuator: actuator(scene),
         gait: &scene.gait,
         rule: scene.rule(),
         initial: scene.initial,
@@ -82,13 +105,7 @@ pub fn setup(scene: &Scene) -> Setup<'_> {
         } else {
             None
         },
-        control: scene.control.map(|c| {
-            (
-                c,
-                scene.pipe.as_ref().and_then(|p| p.geometry.as_ref()),
-                &scene.model,
-            )
-        }),
+        control: control(scene),
         height_origin: origin,
         height_axis: axis,
     }
@@ -105,7 +122,7 @@ pub fn simulate(
     let cycles = outcome::cycles(scene, &run);
     let reference = match scene.outcome.reference_progress {
         Some(r) => r,
-        None => match noise_free(scene, kind) {
+        None => match noise_free(scene) {
             Some(clean) => {
                 let (r, _) = simulate_plain(&clean, kind, |_, _| {})?;
                 outcome::progress_of(&clean, &r)
@@ -128,7 +145,7 @@ pub fn simulate(
 /// noise, and without `[control]` (a controller that steers from the
 /// estimate is compared with the open-loop gait steered along the pipe
 /// map). The same contact model runs it.
-fn noise_free(scene: &Scene, _kind: ModelKind) -> Option<Scene> {
+fn noise_free(scene: &Scene) -> Option<Scene> {
     let noisy = scene
         .truth
         .as_ref()
