@@ -3,12 +3,21 @@
 //! synthetic climb (the growth should be linear), the graph build and the
 //! marginals at N = 10,000, and the fixed-lag smoother's cost per sample.
 //!
+//! On `scenes/estimate-climb.toml` (simulated once, not timed; 893
+//! samples, 27-dimensional blocks, consider parameters on): each estimator
+//! alone over the whole run (criterion's "thrpt" is samples per second;
+//! issue 18's targets: the fixed-lag smoother ≤ 100 µs per sample), and
+//! all six together (`estimate_climb/all`, target ≤ 0.5 s).
+//!
 //! `cargo bench --bench smoother -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use kresling::config::scene::Scene;
+use kresling::estimation::config::{EstimatorsSpec, Kind};
+use kresling::estimation::runner;
 use kresling::estimation::smoother::{FixedLag, SmootherConfig, build_graph};
 use nalgebra::Vector3;
 
@@ -106,5 +115,36 @@ fn fixed_lag(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, batch, fixed_lag);
+fn estimate_climb(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/estimate-climb.toml");
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let (run, _) =
+        kresling::run::simulate(&scene, scene.contact.model, |_, _| {}).expect("simulate");
+    let default = EstimatorsSpec::default();
+    let setup = runner::scene_setup(&scene, &default).expect("estimation scene");
+    let data = runner::evaluate(&setup, &run, None).imu;
+    let n = run.samples.len();
+    let mut group = c.benchmark_group("estimate_climb");
+    group.sample_size(10);
+    let mut variants: Vec<(String, Vec<Kind>)> = Kind::ALL
+        .iter()
+        .map(|k| (k.name().to_string(), vec![*k]))
+        .collect();
+    variants.push(("all".into(), Kind::ALL.to_vec()));
+    for (name, kinds) in variants {
+        let mut spec = setup.spec.clone();
+        spec.run = kinds;
+        let s = runner::Setup {
+            spec: &spec,
+            ..setup
+        };
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(&name, |b| {
+            b.iter(|| black_box(runner::evaluate(&s, &run, data.clone()).metrics.len()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, batch, fixed_lag, estimate_climb);
 criterion_main!(benches);

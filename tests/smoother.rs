@@ -5,41 +5,16 @@
 
 mod common;
 
-use common::climb_data::{Climb, Noise, climb, dead_reckoning};
+use common::climb_data::{climb, dead_reckoning};
+use common::smoother_checks::{CHI2_6, DEG, graph_of, max_pose_diff, nees, noise, score, tight};
 use kresling::estimation::smoother::{
-    Estimate, FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values,
-    build_graph, export,
+    FactorGraph, FixedLag, GraphSample, Robust, SmootherConfig, SmootherError, Values, build_graph,
+    export,
 };
-use kresling::geometry::lie::{angle_between, exp_so3, local};
+use kresling::geometry::lie::{angle_between, exp_so3};
 use kresling::geometry::pipe::Pipe;
 use kresling::locomotion::gait::End;
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Point3, Vector3, Vector6};
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
-
-fn noise(cfg: &SmootherConfig) -> Noise {
-    Noise {
-        actuator: cfg.actuator_sigma,
-        imu: cfg.imu_sigmas[0],
-        prior: cfg.prior_sigmas,
-        gyro_density: 0.0,
-        gyro_bias: [Vector3::zeros(); 2],
-    }
-}
-
-fn tight() -> kresling::estimation::smoother::LmOptions {
-    kresling::estimation::smoother::LmOptions {
-        relative_tolerance: 0.0,
-        absolute_tolerance: 0.0,
-        step_tolerance: 1e-14,
-        max_iterations: 60,
-        ..Default::default()
-    }
-}
-
-fn graph_of(c: &Climb, cfg: &SmootherConfig) -> FactorGraph {
-    build_graph(&c.model, &c.samples, c.dt, &c.prior, cfg, None).expect("graph")
-}
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Point3, Vector3};
 
 /// Numerical Jacobian of the whitened residual vector under `x ⊕ δ`.
 fn numeric_jacobian(g: &FactorGraph, x: &Values) -> (DVector<f64>, DMatrix<f64>) {
@@ -58,18 +33,6 @@ fn numeric_jacobian(g: &FactorGraph, x: &Values) -> (DVector<f64>, DMatrix<f64>)
         }
     }
     (r0, j)
-}
-
-fn max_pose_diff(a: &Values, b: &Values) -> (f64, f64) {
-    let mut rot: f64 = 0.0;
-    let mut pos: f64 = 0.0;
-    for (sa, sb) in a.samples.iter().zip(&b.samples) {
-        for (x, y) in [(&sa.bottom, &sb.bottom), (&sa.top, &sb.top)] {
-            rot = rot.max(angle_between(&x.rotation, &y.rotation));
-            pos = pos.max((x.translation.vector - y.translation.vector).norm());
-        }
-    }
-    (rot, pos)
 }
 
 #[test]
@@ -398,38 +361,6 @@ fn export_schema_names_gtsam_types_and_rotation_first_sigmas() {
     assert!(export::from_json(&bad.to_string()).is_err());
 }
 
-struct Score {
-    rmse_pos: f64,
-    rmse_rot_deg: f64,
-}
-
-fn score(
-    est: &[(Isometry3<f64>, Isometry3<f64>)],
-    truth: &[(Isometry3<f64>, Isometry3<f64>)],
-) -> Score {
-    let mut sp = 0.0;
-    let mut sr = 0.0;
-    for (e, t) in est.iter().zip(truth) {
-        for (x, y) in [(&e.0, &t.0), (&e.1, &t.1)] {
-            sp += (x.translation.vector - y.translation.vector).norm_squared();
-            sr += angle_between(&x.rotation, &y.rotation).powi(2);
-        }
-    }
-    let n = 2.0 * est.len() as f64;
-    Score {
-        rmse_pos: (sp / n).sqrt(),
-        rmse_rot_deg: (sr / n).sqrt() / DEG,
-    }
-}
-
-/// χ²₆ 2.5 % and 97.5 % quantiles.
-const CHI2_6: (f64, f64) = (1.237347, 14.449375);
-
-fn nees(est: &Isometry3<f64>, truth: &Isometry3<f64>, cov: &Matrix6<f64>) -> f64 {
-    let e: Vector6<f64> = local(est, truth);
-    (e.transpose() * cov.try_inverse().unwrap() * e)[0]
-}
-
 #[test]
 fn synthetic_climb_beats_dead_reckoning_and_is_consistent() {
     // Over ten seeds of 300 samples (12 cycles, alternating anchors): the
@@ -566,125 +497,6 @@ fn wall_factor_pulls_the_anchored_disk_to_the_wall_distance() {
             let d = pipe.distance_to_centreline(&p);
             assert!((d - want).abs() < 1e-4, "sample {i}: {d} vs {want}");
         }
-    }
-}
-
-/// A fixed-lag smoother of window `window` with `cfg`'s other options for
-/// the climb `c`, no pipe.
-fn fixed_lag(c: &Climb, cfg: &SmootherConfig, window: usize) -> FixedLag {
-    let cfg = SmootherConfig {
-        window,
-        ..cfg.clone()
-    };
-    FixedLag::new(&c.model, c.dt, &c.prior, &cfg, None).unwrap()
-}
-
-/// The newest estimate `e` (sample `i`): its filtering marginal equals a
-/// batch solve of the samples so far (exact marginalisation up to
-/// relinearisation).
-fn newest_is_the_batch_filtering_solution(c: &Climb, cfg: &SmootherConfig, i: usize, e: &Estimate) {
-    let gi = build_graph(&c.model, &c.samples[..=i], c.dt, &c.prior, cfg, None).unwrap();
-    let si = gi.optimize(&cfg.lm).unwrap();
-    let mi = si.marginals().unwrap();
-    // the marginalised priors were linearised at earlier estimates:
-    // agreement to a small fraction of a standard deviation
-    let ct = mi.top(i).unwrap();
-    for (x, y, cov) in [
-        (&si.top[i], &e.top, ct),
-        (&si.bottom[i], &e.bottom, mi.bottom(i).unwrap()),
-    ] {
-        let md = nees(x, y, &cov).sqrt();
-        assert!(
-            md < 0.01,
-            "sample {i}: {md} σ from the batch filtering solution"
-        );
-    }
-    assert!(
-        (ct - e.cov_top).amax() < 0.02 * ct.amax(),
-        "sample {i} covariance"
-    );
-}
-
-#[test]
-fn fixed_lag_equals_batch_with_a_long_window_and_sits_between_with_a_short_one() {
-    let cfg = SmootherConfig {
-        lm: tight(),
-        lag_lm: tight(),
-        ..Default::default()
-    };
-    let c = climb(150, 25, 9, &noise(&cfg));
-    let g = graph_of(&c, &cfg);
-    let batch = g.optimize(&cfg.lm).unwrap();
-    // W ≥ N: the last window is the batch problem
-    let mut long = fixed_lag(&c, &cfg, 200);
-    for s in &c.samples {
-        long.push(s).unwrap();
-    }
-    let w = long.window().unwrap();
-    let (rot, pos) = max_pose_diff(w.initial(), &batch.values);
-    assert!(rot < 1e-8 && pos < 1e-9, "{rot} {pos}");
-    // W = 30: online estimates, consistent and between batch and dead reckoning
-    let mut lag = fixed_lag(&c, &cfg, 30);
-    let mut online = Vec::new();
-    let mut inside = 0;
-    for (i, s) in c.samples.iter().enumerate() {
-        let e = lag.push(s).unwrap();
-        assert_eq!(e.index, i);
-        for (x, t, cov) in [
-            (&e.bottom, &c.truth[i].0, &e.cov_bottom),
-            (&e.top, &c.truth[i].1, &e.cov_top),
-        ] {
-            if (CHI2_6.0..=CHI2_6.1).contains(&nees(x, t, cov)) {
-                inside += 1;
-            }
-        }
-        online.push((e.bottom, e.top));
-        if i == 40 || i == 149 {
-            newest_is_the_batch_filtering_solution(&c, &cfg, i, &e);
-        }
-    }
-    assert_eq!(lag.len(), 150);
-    assert_eq!(lag.window().unwrap().len(), 30);
-    let dr: Vec<_> = g
-        .initial()
-        .samples
-        .iter()
-        .map(|s| (s.bottom, s.top))
-        .collect();
-    let est: Vec<_> = batch
-        .bottom
-        .iter()
-        .copied()
-        .zip(batch.top.iter().copied())
-        .collect();
-    let (sb, so, sd) = (
-        score(&est, &c.truth),
-        score(&online, &c.truth),
-        score(&dr, &c.truth),
-    );
-    eprintln!(
-        "batch {:.3} mm {:.3}°, fixed-lag {:.3} mm {:.3}°, dead reckoning {:.3} mm {:.3}°",
-        sb.rmse_pos * 1e3,
-        sb.rmse_rot_deg,
-        so.rmse_pos * 1e3,
-        so.rmse_rot_deg,
-        sd.rmse_pos * 1e3,
-        sd.rmse_rot_deg
-    );
-    assert!(so.rmse_pos < sd.rmse_pos && so.rmse_rot_deg < sd.rmse_rot_deg);
-    assert!(so.rmse_pos >= 0.99 * sb.rmse_pos && so.rmse_rot_deg >= 0.99 * sb.rmse_rot_deg);
-    assert!(
-        inside as f64 >= 0.9 * 300.0,
-        "online NEES in bounds {inside}/300"
-    );
-    // the default online options (looser tolerance, capped iterations)
-    // give the same estimates to a small fraction of their uncertainty
-    let mut quick = fixed_lag(&c, &SmootherConfig::default(), 30);
-    let mut tight_lag = fixed_lag(&c, &cfg, 30);
-    for s in &c.samples {
-        let (a, b) = (quick.push(s).unwrap(), tight_lag.push(s).unwrap());
-        assert!(nees(&a.top, &b.top, &b.cov_top).sqrt() < 0.05);
-        assert!(nees(&a.bottom, &b.bottom, &b.cov_bottom).sqrt() < 0.05);
     }
 }
 

@@ -44,6 +44,7 @@ fn tight(spec: &EstimatorsSpec) -> EstimatorsSpec {
     spec.smoother.ahrs_bias = false;
     spec.smoother.tolerance = 1e-14;
     spec.smoother.max_iterations = 500;
+    spec.smoother.relinearize = 1e-11;
     // plain least squares: with a kernel in its linear part the optimum's
     // true sensitivity has the kernel's curvature, which the reweighted
     // Gauss–Newton information of the consider analysis leaves out
@@ -327,7 +328,7 @@ fn bad_smoother_sections_exit_2_naming_every_field() {
             "../models/",
             &format!("{}/models/", env!("CARGO_MANIFEST_DIR")),
         )
-        + "[estimators.smoother]\nwindow = 1\nkernel = \"tukey\"\nimu_sigma = [0.0, 1e-3, 1e-3]\ncoupling_floor = [1e-3]\nmax_iterations = 0\nconsider = \"yes\"\nwiggle = 3\n";
+        + "[estimators.smoother]\nwindow = 1\nkernel = \"tukey\"\nimu_sigma = [0.0, 1e-3, 1e-3]\ncoupling_floor = [1e-3]\nmax_iterations = 0\nconsider = \"yes\"\nwiggle = 3\nrelinearize = -1e-3\n";
     let f = d.path().join("bad.toml");
     std::fs::write(&f, text).unwrap();
     let (code, _, err) = kresling(&["check", f.to_str().unwrap()]);
@@ -341,6 +342,7 @@ fn bad_smoother_sections_exit_2_naming_every_field() {
         "estimators.smoother.max_iterations = 0",
         "estimators.smoother.consider",
         "estimators.smoother.wiggle",
+        "estimators.smoother.relinearize = -0.001",
     ] {
         assert!(err.contains(want), "missing {want:?} in\n{err}");
     }

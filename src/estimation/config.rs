@@ -31,7 +31,8 @@
 //! window = 50             # fixed-lag window (samples, ≥ 2)
 //! max_iterations = 100    # LM cap of the batch solve
 //! tolerance = 1e-8        # LM relative cost-decrease tolerance
-//! lag_iterations = 10     # LM cap of each fixed-lag update
+//! lag_iterations = 10     # relinearisation passes of each fixed-lag update
+//! relinearize = 1e-3      # fixed-lag relinearisation threshold (rad, m)
 //! use_gyro = true         # gyro factors and bias variables (raw IMU)
 //! ahrs_bias = true        # estimate the AHRS orientation biases (random walks)
 //! consider = true         # calibration, tendon walk, AHRS bias as consider parameters
@@ -171,8 +172,13 @@ pub struct SmootherSpec {
     pub max_iterations: usize,
     /// LM relative cost-decrease tolerance.
     pub tolerance: f64,
-    /// LM iteration cap of each fixed-lag update.
+    /// Cap on the relinearisation passes of each fixed-lag update.
     pub lag_iterations: usize,
+    /// Fixed-lag relinearisation threshold: a sample whose Gauss–Newton
+    /// step has a component above it is relinearised (rad, m; 0: every
+    /// update iterates on the whole window;
+    /// [`super::smoother::SmootherConfig::relinearize`]).
+    pub relinearize: f64,
     /// Gyro factors and bias variables when the IMU gives raw output.
     pub use_gyro: bool,
     /// Wall-contact factor on the anchored disk (its centre at
@@ -196,6 +202,7 @@ impl Default for SmootherSpec {
             max_iterations: 100,
             tolerance: 1e-8,
             lag_iterations: 10,
+            relinearize: 1e-3,
             use_gyro: true,
             wall: false,
         }
@@ -419,6 +426,9 @@ fn read_smoother(e: &Table<'_>, s: &mut SmootherSpec) {
     }
     if let Some(x) = e.opt_f64_min("tolerance", true) {
         s.tolerance = x;
+    }
+    if let Some(x) = e.opt_f64_min("relinearize", false) {
+        s.relinearize = x;
     }
     s.use_gyro = bool_field(e, "use_gyro", s.use_gyro);
     s.ahrs_bias = bool_field(e, "ahrs_bias", s.ahrs_bias);

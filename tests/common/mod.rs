@@ -1,2 +1,3 @@
 //! Shared test data.
 pub mod climb_data;
+pub mod smoother_checks;

@@ -126,6 +126,7 @@ pub fn config(
         max_iterations: s.lag_iterations,
         ..cfg.lag_lm
     };
+    cfg.relinearize = s.relinearize;
     cfg
 }
 

@@ -176,26 +176,11 @@ impl BlockSystem {
                 }
             }
             let (done, rest) = out.linv.split_at_mut(i * dd);
-            if i > 0 {
-                // Uᵢ = L_{i−1}⁻¹ Eᵢ; Sᵢ = Dᵢ − Uᵢᵀ Uᵢ
-                let lp = fixed::block::<D>(&done[(i - 1) * dd..]);
-                let e = fixed::block::<D>(&self.upper[i * dd..(i + 1) * dd]);
-                let u = fixed::block_mut::<D>(&mut out.u[i * dd..(i + 1) * dd]);
-                // Eᵢ is mostly zero columns (only the anchored disk's pose,
-                // and biases, link consecutive samples): skip them
-                let mut live = [false; D];
-                for (l, col) in live.iter_mut().zip(e.iter()) {
-                    *l = col.iter().any(|v| *v != 0.0);
-                }
-                for ((uc, ec), l) in u.iter_mut().zip(e.iter()).zip(live.iter()) {
-                    *uc = if *l { fixed::mul_vec(lp, ec) } else { [0.0; D] };
-                }
-                fixed::sub_ata_lower_masked(&mut s, u, &live);
-            }
-            if !fixed::cholesky(&mut s) {
+            let prev = (i > 0).then(|| (&done[(i - 1) * dd..], &self.upper[i * dd..(i + 1) * dd]));
+            let u = &mut out.u[i * dd..(i + 1) * dd];
+            if !step_fixed::<D>(&mut s, prev, u, &mut rest[..dd]) {
                 return Err(i);
             }
-            fixed::invert_lower(&s, fixed::block_mut::<D>(&mut rest[..dd]));
         }
         Ok(())
     }
@@ -213,34 +198,151 @@ impl BlockSystem {
                 }
             }
             let (done, rest) = out.linv.split_at_mut(i * dd);
-            if i > 0 {
-                let lp = &done[(i - 1) * dd..];
-                let ui = &mut out.u[i * dd..(i + 1) * dd];
-                let e = &self.upper[i * dd..(i + 1) * dd];
-                // Uᵢ = L_{i−1}⁻¹ Eᵢ, column by column
-                for c in 0..d {
-                    for r in 0..d {
-                        ui[c * d + r] = (0..=r).map(|k| lp[k * d + r] * e[c * d + k]).sum();
-                    }
-                }
-                for c in 0..d {
-                    for r in c..d {
-                        s[c * d + r] -= dot(&ui[r * d..(r + 1) * d], &ui[c * d..(c + 1) * d]);
-                    }
-                }
-            }
-            if !cholesky_in_place(&mut s, d) {
+            let prev = (i > 0).then(|| (&done[(i - 1) * dd..], &self.upper[i * dd..(i + 1) * dd]));
+            let u = &mut out.u[i * dd..(i + 1) * dd];
+            if !step_slices(d, &mut s, prev, u, &mut rest[..dd]) {
                 return Err(i);
-            }
-            let li = &mut rest[..dd];
-            li.fill(0.0);
-            for j in 0..d {
-                li[j * d + j] = 1.0;
-                forward(&s, d, &mut li[j * d..(j + 1) * d]);
             }
         }
         Ok(())
     }
+}
+
+/// One step of the factor recursion (module docs): from `s = Dᵢ` and, for
+/// `i > 0`, `prev = (L_{i−1}⁻¹, Eᵢ)`, write `Uᵢ = L_{i−1}⁻¹ Eᵢ` into `u`
+/// and `Lᵢ⁻¹` of `Sᵢ = Dᵢ − UᵢᵀUᵢ` into `linv` (`s` is overwritten). False
+/// when a pivot of `Sᵢ` is not positive. The fixed-lag smoother
+/// ([`super::fixed_lag`]) refactors only its window's changed tail with it.
+pub(crate) fn factor_block(
+    d: usize,
+    s: &mut [f64],
+    prev: Option<(&[f64], &[f64])>,
+    u: &mut [f64],
+    linv: &mut [f64],
+) -> bool {
+    by_block_size!(d, D => {
+        let mut b = *fixed::block::<D>(s);
+        step_fixed::<D>(&mut b, prev, u, linv)
+    }, _ => step_slices(d, s, prev, u, linv))
+}
+
+fn step_fixed<const D: usize>(
+    s: &mut [[f64; D]; D],
+    prev: Option<(&[f64], &[f64])>,
+    u_out: &mut [f64],
+    linv_out: &mut [f64],
+) -> bool {
+    if let Some((lp, e)) = prev {
+        // Uᵢ = L_{i−1}⁻¹ Eᵢ; Sᵢ = Dᵢ − Uᵢᵀ Uᵢ
+        let lp = fixed::block::<D>(lp);
+        let e = fixed::block::<D>(e);
+        let u = fixed::block_mut::<D>(u_out);
+        // Eᵢ is mostly zero columns (only the anchored disk's pose,
+        // and biases, link consecutive samples): skip them
+        let mut live = [false; D];
+        for (l, col) in live.iter_mut().zip(e.iter()) {
+            *l = col.iter().any(|v| *v != 0.0);
+        }
+        for ((uc, ec), l) in u.iter_mut().zip(e.iter()).zip(live.iter()) {
+            *uc = if *l { fixed::mul_vec(lp, ec) } else { [0.0; D] };
+        }
+        fixed::sub_ata_lower_masked(s, u, &live);
+    }
+    if !fixed::cholesky(s) {
+        return false;
+    }
+    fixed::invert_lower(s, fixed::block_mut::<D>(linv_out));
+    true
+}
+
+fn step_slices(
+    d: usize,
+    s: &mut [f64],
+    prev: Option<(&[f64], &[f64])>,
+    ui: &mut [f64],
+    li: &mut [f64],
+) -> bool {
+    if let Some((lp, e)) = prev {
+        // Uᵢ = L_{i−1}⁻¹ Eᵢ, column by column
+        for c in 0..d {
+            for r in 0..d {
+                ui[c * d + r] = (0..=r).map(|k| lp[k * d + r] * e[c * d + k]).sum();
+            }
+        }
+        for c in 0..d {
+            for r in c..d {
+                s[c * d + r] -= dot(&ui[r * d..(r + 1) * d], &ui[c * d..(c + 1) * d]);
+            }
+        }
+    }
+    if !cholesky_in_place(s, d) {
+        return false;
+    }
+    li.fill(0.0);
+    for j in 0..d {
+        li[j * d + j] = 1.0;
+        forward(s, d, &mut li[j * d..(j + 1) * d]);
+    }
+    true
+}
+
+/// Forward sweep of one block: `v ← Lᵢ⁻¹ (v − Uᵢᵀ y_{i−1})`, with
+/// `prev = (Uᵢ, y_{i−1})` for `i > 0` (module docs).
+pub(crate) fn forward_block(d: usize, linv: &[f64], prev: Option<(&[f64], &[f64])>, v: &mut [f64]) {
+    by_block_size!(d, D => {
+        let v = <&mut [f64; D]>::try_from(&mut v[..D]).expect("block of D entries");
+        if let Some((u, y)) = prev {
+            let u = fixed::block::<D>(u);
+            let y = <&[f64; D]>::try_from(&y[..D]).expect("block of D entries");
+            for (vc, uc) in v.iter_mut().zip(u.iter()) {
+                *vc -= fixed::dot(uc, y);
+            }
+        }
+        *v = fixed::mul_vec(fixed::block::<D>(linv), v);
+    }, _ => {
+        if let Some((u, y)) = prev {
+            for (c, vc) in v.iter_mut().enumerate().take(d) {
+                *vc -= dot(&u[c * d..(c + 1) * d], &y[..d]);
+            }
+        }
+        let x: Vec<f64> = (0..d).map(|r| (0..d).map(|k| linv[k * d + r] * v[k]).sum()).collect();
+        v[..d].copy_from_slice(&x);
+    })
+}
+
+/// Backward sweep of one block: `v ← Lᵢ⁻ᵀ (v − U_{i+1} x_{i+1})`, with
+/// `next = (U_{i+1}, x_{i+1})` unless `i` is the last block (module docs).
+pub(crate) fn backward_block(
+    d: usize,
+    linv: &[f64],
+    next: Option<(&[f64], &[f64])>,
+    v: &mut [f64],
+) {
+    by_block_size!(d, D => {
+        let v = <&mut [f64; D]>::try_from(&mut v[..D]).expect("block of D entries");
+        if let Some((u, x)) = next {
+            let u = fixed::block::<D>(u);
+            for (uc, xc) in u.iter().zip(x.iter()) {
+                fixed::axpy(v, -xc, uc);
+            }
+        }
+        let li = fixed::block::<D>(linv);
+        let mut out = [0.0; D];
+        for (o, lc) in out.iter_mut().zip(li.iter()) {
+            *o = fixed::dot(lc, v);
+        }
+        *v = out;
+    }, _ => {
+        if let Some((u, x)) = next {
+            for (c, xc) in x.iter().enumerate().take(d) {
+                for (vr, ur) in v.iter_mut().zip(&u[c * d..(c + 1) * d]) {
+                    *vr -= ur * xc;
+                }
+            }
+        }
+        let x: Vec<f64> = (0..d).map(|r| dot(&linv[r * d..(r + 1) * d], &v[..d])).collect();
+        v[..d].copy_from_slice(&x);
+    })
 }
 
 /// The factor `H = L Lᵀ` of a [`BlockSystem`] (module docs), holding the
@@ -411,6 +513,81 @@ pub fn cholesky_in_place(a: &mut [f64], d: usize) -> bool {
         }
     }
     true
+}
+
+/// Solve `S x = b` in place for a symmetric positive definite column-major
+/// `d × d` block `s` (overwritten by its Cholesky factor); false when a
+/// pivot is not positive.
+pub fn solve_spd(s: &mut [f64], d: usize, x: &mut [f64]) -> bool {
+    by_block_size!(d, D => {
+        let l = fixed::block_mut::<D>(s);
+        if !fixed::cholesky(l) {
+            return false;
+        }
+        let x = <&mut [f64; D]>::try_from(&mut x[..D]).expect("block of D entries");
+        // L y = b by columns, then Lᵀ x = y by rows (columns of L)
+        for j in 0..D {
+            let xj = x[j] / l[j][j];
+            x[j] = xj;
+            for i in j + 1..D {
+                x[i] -= l[j][i] * xj;
+            }
+        }
+        for j in (0..D).rev() {
+            let mut v = x[j];
+            for i in j + 1..D {
+                v -= l[j][i] * x[i];
+            }
+            x[j] = v / l[j][j];
+        }
+        true
+    }, _ => {
+        if !cholesky_in_place(s, d) {
+            return false;
+        }
+        forward(s, d, x);
+        backward(s, d, x);
+        true
+    })
+}
+
+/// `H ← H − UᵀU` (all of `H`, kept symmetric) and `g ← g − Uᵀ y` for
+/// column-major `d × d` blocks: the Schur complement of an eliminated
+/// block (the fixed-lag marginalisation, [`super::fixed_lag`]).
+pub(crate) fn schur_update(d: usize, h: &mut [f64], g: &mut [f64], u: &[f64], y: &[f64]) {
+    by_block_size!(d, D => {
+        let u = fixed::block::<D>(u);
+        let h = fixed::block_mut::<D>(h);
+        let y = <&[f64; D]>::try_from(&y[..D]).expect("block of D entries");
+        // columns of U that are zero (E's) add nothing
+        let mut live = [false; D];
+        for (l, col) in live.iter_mut().zip(u.iter()) {
+            *l = col.iter().any(|v| *v != 0.0);
+        }
+        for c in 0..D {
+            for r in c..D {
+                let mut v = 0.5 * (h[c][r] + h[r][c]);
+                if live[r] && live[c] {
+                    v -= fixed::dot(&u[r], &u[c]);
+                }
+                h[c][r] = v;
+                h[r][c] = v;
+            }
+            if live[c] {
+                g[c] -= fixed::dot(&u[c], y);
+            }
+        }
+    }, _ => {
+        for c in 0..d {
+            for r in c..d {
+                let v = 0.5 * (h[c * d + r] + h[r * d + c])
+                    - dot(&u[r * d..(r + 1) * d], &u[c * d..(c + 1) * d]);
+                h[c * d + r] = v;
+                h[r * d + c] = v;
+            }
+            g[c] -= dot(&u[c * d..(c + 1) * d], &y[..d]);
+        }
+    })
 }
 
 /// `x ← L⁻¹ x` for a column-major lower-triangular `L`.

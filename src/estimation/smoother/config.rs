@@ -71,11 +71,17 @@ pub struct SmootherConfig {
     pub wall_sigma: f64,
     /// Solver options of the batch solve.
     pub lm: LmOptions,
-    /// Solver options of each fixed-lag update (warm-started, so a looser
-    /// tolerance and a small cap suffice).
+    /// Options of each fixed-lag update: `max_iterations` caps its
+    /// relinearisation passes ([`super::fixed_lag`]; the other fields are
+    /// the batch solver's and unused there).
     pub lag_lm: LmOptions,
     /// Fixed-lag window W (samples, ≥ 2).
     pub window: usize,
+    /// Fixed-lag relinearisation threshold: a sample is relinearised when
+    /// a component of its step exceeds it (rad, m, rad/s or rad for the
+    /// biases, m for the walks; [`super::fixed_lag`]). 0: every update
+    /// iterates Gauss–Newton on the whole window.
+    pub relinearize: f64,
 }
 
 impl Default for SmootherConfig {
@@ -106,6 +112,7 @@ impl Default for SmootherConfig {
                 ..LmOptions::default()
             },
             window: 50,
+            relinearize: 1e-3,
         }
     }
 }
@@ -135,6 +142,13 @@ impl SmootherConfig {
                     "kernel parameter must be finite and > 0",
                 );
             }
+        }
+        if !(self.relinearize.is_finite() && self.relinearize >= 0.0) {
+            return fail(
+                "relinearize",
+                self.relinearize.to_string(),
+                "must be finite and ≥ 0",
+            );
         }
         if self.window < 2 {
             return fail("window", self.window.to_string(), "must be ≥ 2 samples");

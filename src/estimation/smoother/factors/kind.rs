@@ -188,8 +188,18 @@ impl Factor {
     /// re-indexing after the oldest samples are dropped; indices below `k`
     /// saturate at 0 and must not occur).
     pub(crate) fn shift_samples(&mut self, k: usize) {
-        let p = |key: &mut PoseKey| key.sample = key.sample.saturating_sub(k);
-        let q = |key: &mut BiasKey| key.sample = key.sample.saturating_sub(k);
+        self.map_samples(|s| s.saturating_sub(k));
+    }
+
+    /// Add `k` to the sample index of every key (the inverse of
+    /// [`Factor::shift_samples`]).
+    pub(crate) fn unshift_samples(&mut self, k: usize) {
+        self.map_samples(|s| s + k);
+    }
+
+    fn map_samples(&mut self, f: impl Fn(usize) -> usize) {
+        let p = |key: &mut PoseKey| key.sample = f(key.sample);
+        let q = |key: &mut BiasKey| key.sample = f(key.sample);
         match &mut self.kind {
             FactorKind::PriorPose { key, .. }
             | FactorKind::Rotation { key, .. }
@@ -206,10 +216,10 @@ impl Factor {
                 p(from);
                 p(to)
             }
-            FactorKind::PriorWalk { key } => key.sample = key.sample.saturating_sub(k),
+            FactorKind::PriorWalk { key } => key.sample = f(key.sample),
             FactorKind::WalkStep { from, to } => {
-                from.sample = from.sample.saturating_sub(k);
-                to.sample = to.sample.saturating_sub(k);
+                from.sample = f(from.sample);
+                to.sample = f(to.sample);
             }
             FactorKind::Gyro { from, to, bias, .. } => {
                 p(from);

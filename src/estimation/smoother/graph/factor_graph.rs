@@ -100,12 +100,6 @@ impl FactorGraph {
         self.initial.dim()
     }
 
-    pub(crate) fn parts_mut(
-        &mut self,
-    ) -> (&mut Values, &mut Vec<Factor>, &mut Option<MarginalPrior>) {
-        (&mut self.initial, &mut self.factors, &mut self.marginal)
-    }
-
     fn check_values(&self, values: &Values) -> Result<(), SmootherError> {
         if values.layout != self.layout() || values.len() != self.len() {
             return Err(bad(
@@ -179,12 +173,6 @@ impl FactorGraph {
         self.check_values(&start)?;
         let rep = levenberg_marquardt(self, start, opts)?;
         Ok(Solution::new(self, rep))
-    }
-
-    /// Run the optimiser and return its report only.
-    pub(crate) fn solve(&self, start: Values, opts: &LmOptions) -> Result<LmReport, SmootherError> {
-        self.check_values(&start)?;
-        levenberg_marquardt(self, start, opts)
     }
 
     /// Marginal covariances at `values` (normally the optimum): the diagonal
