@@ -345,6 +345,24 @@ fn export_schema_names_gtsam_types_and_rotation_first_sigmas() {
     assert_eq!(rot["robust"]["type"], "huber");
     assert_eq!(rot["gtsam"]["sigmas"][3], 1e6);
     assert!(v["optimized"].is_null());
+    // a solve stopped by its iteration cap is not exported as an optimum
+    let capped = g
+        .optimize(&kresling::estimation::smoother::LmOptions {
+            max_iterations: 1,
+            ..tight()
+        })
+        .unwrap();
+    let w: serde_json::Value =
+        serde_json::from_str(&export::to_json(&g, Some(&capped)).unwrap()).unwrap();
+    assert!(w["optimized"].is_null());
+    assert_eq!(w["unconverged"]["termination"], "MaxIterations");
+    assert_eq!(w["unconverged"]["iterations"], 1);
+    assert!(
+        export::from_json(&w.to_string())
+            .unwrap()
+            .optimized
+            .is_none()
+    );
     // broken documents are errors, not panics
     assert!(export::from_json("{}").is_err());
     let mut bad = v.clone();

@@ -22,7 +22,11 @@
 //!   "factors":   [FACTOR],
 //!   "marginal_prior": null | MARGINAL,   fixed-lag windows only
 //!   "optimized": null | {"iterations": n, "initial_cost": f64, "final_cost": f64,
-//!                        "termination": str, "values": [{"key": "b0", "value": POSE | [x,y,z]}]}
+//!                        "termination": str, "values": [{"key": "b0", "value": POSE | [x,y,z]}]},
+//!                        only when the solver converged (any termination but
+//!                        MaxIterations)
+//!   "unconverged": null | the same object when it stopped at its iteration cap: the
+//!                        last iterate, not an optimum
 //! }
 //! POSE   = {"position": [x,y,z], "quaternion": [w,x,y,z]}
 //! NOISE  = {"type": "diagonal", "sigmas": [..]}

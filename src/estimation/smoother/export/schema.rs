@@ -211,5 +211,10 @@ pub(super) struct GraphJson {
     pub(super) variables: Vec<VariableJson>,
     pub(super) factors: Vec<FactorJson>,
     pub(super) marginal_prior: Option<MarginalJson>,
+    /// The solver's result when it converged.
     pub(super) optimized: Option<OptimizedJson>,
+    /// The solver's last iterate when it stopped without converging
+    /// (iteration or damping cap): not an optimum.
+    #[serde(default)]
+    pub(super) unconverged: Option<OptimizedJson>,
 }

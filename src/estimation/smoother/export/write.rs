@@ -174,7 +174,8 @@ pub fn to_json(
             gradient: m.g.iter().copied().collect(),
         }
     });
-    let optimized = solution.map(|s| OptimizedJson {
+    let converged = solution.is_some_and(|s| s.termination.converged());
+    let result = solution.map(|s| OptimizedJson {
         iterations: s.iterations,
         initial_cost: s.initial_cost,
         final_cost: s.final_cost,
@@ -209,7 +210,8 @@ pub fn to_json(
             .map(|f| factor_json(f, initial))
             .collect(),
         marginal_prior,
-        optimized,
+        unconverged: result.as_ref().filter(|_| !converged).cloned(),
+        optimized: result.filter(|_| converged),
     };
     serde_json::to_string_pretty(&doc).map_err(|e| SmootherError::Json(e.to_string()))
 }
