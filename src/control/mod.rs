@@ -238,7 +238,7 @@ fn scale_bend(targets: &[Tendons], gain: f64) -> Vec<Tendons> {
 /// * halted by another body: `g` is kept (the bend is not what stopped it);
 ///
 /// always within `[1 / max_gain, max_gain]`. A cycle's planned bend is
-/// scaled by its `g` about each section's mean length ([`scale_bend`]),
+/// scaled by its `g` about each section's mean length (`scale_bend`),
 /// then shaped by [`Retreat`] (steering from the estimate, halt recovery,
 /// clamping to the tendon range).
 ///

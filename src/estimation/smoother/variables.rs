@@ -6,8 +6,8 @@
 //! |---|---|---|---|
 //! | `B(i)` | `b<i>` | `Pose3` | world pose of the bottom disk |
 //! | `T(i)` | `t<i>` | `Pose3` | world pose of the top disk |
-//! | `G_b(i)` | `g<i>` | `Vector3` | gyro bias of the bottom IMU (rad/s), only with gyro factors |
-//! | `G_t(i)` | `h<i>` | `Vector3` | gyro bias of the top IMU (rad/s), only with gyro factors |
+//! | `G_b(i)` | `g<i>` | `Vector3` | bias of the bottom IMU: its gyro bias (rad/s, body axes) with gyro factors, or its AHRS orientation bias (rad, world axes) with AHRS-bias factors; only with one of them |
+//! | `G_t(i)` | `h<i>` | `Vector3` | the same for the top IMU |
 //! | `W_k(i)` | `u<i>`, `v<i>`, `w<i>` (sections 0, 1, 2) | `Vector3` | tendon-length walk of section `k` (m), only with walk variables |
 //!
 //! The GTSAM symbol is `Symbol(c, i)`, whose integer key is

@@ -5,7 +5,7 @@
 //! the wall's contact forces and Coulomb friction decide where it goes
 //! ([`world`]). Nothing is anchored by decree.
 //!
-//! Unlike the kinematic models behind [`super::ContactModel`] (a pure
+//! Unlike the kinematic models behind [`crate::contact::ContactModel`] (a pure
 //! function of the configuration), this one has state (poses and
 //! velocities), so it has its own loop: `locomotion::dynamic`.
 
