@@ -9,6 +9,14 @@
 //! `[χ²₆(0.025), χ²₆(0.975)] = [1.2373, 14.4494]`
 //! (Bar-Shalom, Li and Kirubarajan, *Estimation with Applications to
 //! Tracking and Navigation*, 2001, §5.4).
+//!
+//! One exception: while the bottom disk is still anchored at the initial
+//! pose, which the estimators are given, its error can be exactly zero (the
+//! ESKF holds it there), and a NEES of 0 is then correct rather than a sign
+//! of an over-wide covariance. Those samples are tested one-sided
+//! (`NEES ≤ 14.4494`: an over-narrow covariance still fails); without it
+//! the ESKF's bottom-disk fraction on `estimate-free` was 0.49, all of the
+//! misses in that phase (docs/smoother-diagnosis.md).
 
 use std::collections::BTreeMap;
 
@@ -69,7 +77,10 @@ pub struct Metrics {
     pub nees_mean: Option<f64>,
     /// Fraction of samples whose NEES is inside the two-sided 95 % bounds.
     pub nees_in_bounds: Option<f64>,
-    /// The same two for the bottom disk.
+    /// The same fraction for the bottom disk, except that while it is still
+    /// anchored at the known initial pose only the upper bound is tested:
+    /// an estimator that is given that pose has zero error there, and a
+    /// zero NEES is then right, not a sign of an over-wide covariance.
     pub bottom_nees_in_bounds: Option<f64>,
     /// RMSE of the bottom disk's position (m).
     pub bottom_rmse_position: f64,
@@ -91,7 +102,10 @@ struct Disk {
     in_bounds: Option<f64>,
 }
 
-fn disk(est: &[Estimate], truth: &[Isometry3<f64>]) -> Disk {
+/// Scores of one disk; its first `known` samples are at a pose the
+/// estimators are given exactly (the bottom disk anchored at the known
+/// initial pose), where only the upper NEES bound is tested (module docs).
+fn disk(est: &[Estimate], truth: &[Isometry3<f64>], known: usize) -> Disk {
     let errs: Vec<SampleError> = est.iter().zip(truth).map(|(e, t)| error(e, t)).collect();
     let n = errs.len().max(1) as f64;
     let nees: Vec<f64> = errs.iter().filter_map(|e| e.nees).collect();
@@ -109,22 +123,29 @@ fn disk(est: &[Estimate], truth: &[Isometry3<f64>]) -> Disk {
         nees_mean: has.then(|| nees.iter().sum::<f64>() / nees.len() as f64),
         in_bounds: has.then(|| {
             nees.iter()
-                .filter(|x| (CHI2_6_LO..=CHI2_6_HI).contains(*x))
+                .enumerate()
+                .filter(|(i, x)| {
+                    let lo = if *i < known { 0.0 } else { CHI2_6_LO };
+                    (lo..=CHI2_6_HI).contains(*x)
+                })
                 .count() as f64
                 / nees.len() as f64
         }),
     }
 }
 
-/// Score a track against the true poses (`robot_length` for the %).
+/// Score a track against the true poses (`robot_length` for the %);
+/// `bottom_known`: the leading samples with the bottom disk still anchored
+/// at the known initial pose.
 pub fn score(
     track: &Track,
     bottom: &[Isometry3<f64>],
     top: &[Isometry3<f64>],
     robot_length: f64,
+    bottom_known: usize,
 ) -> Metrics {
-    let t = disk(&track.top, top);
-    let b = disk(&track.bottom, bottom);
+    let t = disk(&track.top, top, 0);
+    let b = disk(&track.bottom, bottom, bottom_known);
     Metrics {
         rmse_position: t.rmse_p,
         rmse_position_pct: 100.0 * t.rmse_p / robot_length,
@@ -187,4 +208,36 @@ pub fn aggregate_all(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix6, Translation3, UnitQuaternion};
+
+    /// A disk at the identity with covariance `σ² I`, estimated with an
+    /// error of `e` m along x at every sample.
+    fn track(n: usize, e: f64, sigma: f64) -> (Vec<Estimate>, Vec<Isometry3<f64>>) {
+        let est = Estimate {
+            pose: Isometry3::from_parts(Translation3::new(e, 0.0, 0.0), UnitQuaternion::identity()),
+            cov: Some(Matrix6::identity() * sigma * sigma),
+        };
+        (vec![est; n], vec![Isometry3::identity(); n])
+    }
+
+    #[test]
+    fn known_samples_are_tested_one_sided_only() {
+        // zero error: NEES 0, below the two-sided bound but allowed while known
+        let (est, truth) = track(10, 0.0, 1e-3);
+        assert_eq!(disk(&est, &truth, 0).in_bounds, Some(0.0));
+        assert_eq!(disk(&est, &truth, 4).in_bounds, Some(0.4));
+        assert_eq!(disk(&est, &truth, 10).in_bounds, Some(1.0));
+        // an over-narrow covariance fails whether known or not: NEES 100
+        let (est, truth) = track(10, 1e-2, 1e-3);
+        assert_eq!(disk(&est, &truth, 10).in_bounds, Some(0.0));
+        // a consistent error (NEES 4) passes both tests
+        let (est, truth) = track(10, 2e-3, 1e-3);
+        assert_eq!(disk(&est, &truth, 0).in_bounds, Some(1.0));
+        assert_eq!(disk(&est, &truth, 10).in_bounds, Some(1.0));
+    }
 }

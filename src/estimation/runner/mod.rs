@@ -151,9 +151,19 @@ pub fn evaluate(setup: &Setup<'_>, run: &Run, readings: Option<ImuData>) -> Eval
     let bottom: Vec<Isometry3<f64>> = run.samples.iter().map(|s| s.bottom).collect();
     let top: Vec<Isometry3<f64>> = run.samples.iter().map(|s| s.top).collect();
     let length = setup.model.rest_length();
+    let known = run
+        .samples
+        .iter()
+        .take_while(|s| s.anchored == crate::locomotion::gait::End::Bottom)
+        .count();
     let metrics = tracks
         .iter()
-        .map(|t| (t.name.clone(), metrics::score(t, &bottom, &top, length)))
+        .map(|t| {
+            (
+                t.name.clone(),
+                metrics::score(t, &bottom, &top, length, known),
+            )
+        })
         .collect();
     Evaluation {
         imu: data,
