@@ -19,20 +19,13 @@ use kresling::config::scene::Scene;
 use kresling::estimation::config::{EstimatorsSpec, Kind};
 use kresling::estimation::runner;
 use kresling::estimation::smoother::{FixedLag, SmootherConfig, build_graph};
-use nalgebra::Vector3;
 
 #[path = "../tests/common/climb_data.rs"]
 mod climb_data;
 use climb_data::{Noise, climb};
 
 fn noise(cfg: &SmootherConfig) -> Noise {
-    Noise {
-        actuator: cfg.actuator_sigma,
-        imu: cfg.imu_sigmas[0],
-        prior: cfg.prior_sigmas,
-        gyro_density: 0.0,
-        gyro_bias: [Vector3::zeros(); 2],
-    }
+    Noise::of(cfg)
 }
 
 fn batch(c: &mut Criterion) {

@@ -28,6 +28,19 @@ pub struct Noise {
     pub gyro_bias: [Vector3<f64>; 2],
 }
 
+impl Noise {
+    /// The noise a smoother configuration assumes (no gyro).
+    pub fn of(cfg: &kresling::estimation::smoother::SmootherConfig) -> Self {
+        Noise {
+            actuator: cfg.actuator_sigma,
+            imu: cfg.imu_sigmas[0],
+            prior: cfg.prior_sigmas,
+            gyro_density: 0.0,
+            gyro_bias: [Vector3::zeros(); 2],
+        }
+    }
+}
+
 /// A synthetic run.
 pub struct Climb {
     pub model: RobotModel,

@@ -4,20 +4,14 @@
 
 use kresling::estimation::smoother::{FactorGraph, SmootherConfig, Values, build_graph};
 use kresling::geometry::lie::{angle_between, local};
-use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Vector6};
 
 use super::climb_data::{Climb, Noise};
 
 pub const DEG: f64 = std::f64::consts::PI / 180.0;
 
 pub fn noise(cfg: &SmootherConfig) -> Noise {
-    Noise {
-        actuator: cfg.actuator_sigma,
-        imu: cfg.imu_sigmas[0],
-        prior: cfg.prior_sigmas,
-        gyro_density: 0.0,
-        gyro_bias: [Vector3::zeros(); 2],
-    }
+    Noise::of(cfg)
 }
 
 pub fn tight() -> kresling::estimation::smoother::LmOptions {
