@@ -76,11 +76,16 @@ fn twenty_seeds(name: &str) -> BTreeMap<String, [f64; 4]> {
 /// ESKF's or better than both. (Not asserted, because it does not hold:
 /// orientation RMSE ≤ the ESKF's × 1.05. The smoothers are 1.3× the ESKF
 /// on estimate-climb(-tactical) and 2.7× on estimate-free, because the
-/// graph leaves the calibration out of the estimate;
+/// graph leaves the calibration out of the estimate (with the raw IMU the
+/// batch smoother beats the ESKF);
 /// docs/smoother-diagnosis.md.)
 #[test]
 fn acceptance_over_20_seeds_on_every_estimation_scene() {
-    for name in ["estimate-free", "estimate-climb-tactical"] {
+    for name in [
+        "estimate-free",
+        "estimate-climb-tactical",
+        "estimate-climb-raw",
+    ] {
         check_smoothers(name, &twenty_seeds(name));
     }
 }
