@@ -160,8 +160,8 @@ pub fn rmse_chart(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                 ("rotation RMSE (deg)", "orientation", "°")
             };
             let mut chart = build(panel, (-0.5, n - 0.5), (0.0, top), cap)?;
+            // (no axis title: the staggered names below the bars are the axis)
             mesh_look(&mut chart.configure_mesh())
-                .x_desc("estimator")
                 .y_desc(ydesc)
                 .x_labels(0)
                 .disable_x_mesh()
@@ -180,7 +180,11 @@ pub fn rmse_chart(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                 let (px, py) = chart.backend_coord(&(xx, val));
                 text(
                     root,
-                    &format!("{val:.2} {unit}"),
+                    &if pi == 0 {
+                        format!("{val:.2} {unit}")
+                    } else {
+                        format!("{val:.3}{unit}")
+                    },
                     px,
                     py - 4,
                     13.0,
@@ -188,13 +192,14 @@ pub fn rmse_chart(data: &RunData, est: &[EstimateRow]) -> Result<Pic, RenderErro
                     HPos::Center,
                     VPos::Bottom,
                 )?;
+                // every other name one line lower: six names overlap in one row
                 let (bx, by) = chart.backend_coord(&(xx, 0.0));
                 text(
                     root,
                     &v.0,
                     bx,
-                    by + 6,
-                    14.0,
+                    by + 6 + 15 * (k as i32 % 2),
+                    13.0,
                     RGBColor(25, 25, 25),
                     HPos::Center,
                     VPos::Top,
