@@ -75,6 +75,9 @@
 //! Jacobians in each key's tangent (rotation first for poses), and GTSAM
 //! whitens both with the factor's noise model.
 //!
+//! `tests/export_residuals.rs` checks this table: it rebuilds exported
+//! graphs' costs from these residuals alone and matches the reported ones.
+//!
 //! **Cost.** The graph's cost is `Σ_f ρ(‖e_f‖)` with `ρ(e) = ½e²` for a
 //! Gaussian factor (GTSAM's `graph.error(values)`), and with a kernel
 //! `ρ` the Huber or Cauchy loss of [`super::robust`] on `‖e‖`; a marginal

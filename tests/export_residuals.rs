@@ -1,0 +1,285 @@
+//! The exported factor graph rebuilt from its documented residuals only
+//! (the table in `estimation::smoother::export`'s module docs), independent
+//! of the solver's factor code: poses' errors with GTSAM's `Pose3::Logmap`
+//! and `Rot3::Logmap` written here with nalgebra, the whitening from the
+//! exported sigmas or covariance, the Huber and Cauchy losses from their
+//! formulas, the PCC forward kinematics of the exported sections. Its cost
+//! `Σ ρ(‖e‖)` at the exported initial and optimised values must equal the
+//! smoother's reported `initial_cost` and `final_cost`.
+
+#[path = "common/cli.rs"]
+mod cli;
+
+use std::collections::HashMap;
+
+use kresling::config::model::SectionModel;
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3,
+    Vector6,
+};
+use serde_json::Value;
+
+#[derive(Debug, Clone, Copy)]
+enum Var {
+    Pose(Isometry3<f64>),
+    Vec3(Vector3<f64>),
+}
+
+fn v3(v: &Value) -> Vector3<f64> {
+    let a: Vec<f64> = serde_json::from_value(v.clone()).expect("[x, y, z]");
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn quat(v: &Value) -> UnitQuaternion<f64> {
+    let q: Vec<f64> = serde_json::from_value(v.clone()).expect("[w, x, y, z]");
+    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+fn pose(v: &Value) -> Isometry3<f64> {
+    let p = v3(&v["position"]);
+    Isometry3::from_parts(Translation3::from(p), quat(&v["quaternion"]))
+}
+
+fn var(ty: &str, v: &Value) -> Var {
+    if ty == "Pose3" || v.get("quaternion").is_some() {
+        Var::Pose(pose(v))
+    } else {
+        Var::Vec3(v3(v))
+    }
+}
+
+fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
+}
+
+/// `Rot3::Logmap`.
+fn rot_log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    q.scaled_axis()
+}
+
+/// `Pose3::Logmap` (Expmap chart): `[ω; V(ω)⁻¹ t]`, rotation first.
+fn pose_log(x: &Isometry3<f64>) -> Vector6<f64> {
+    let w = rot_log(&x.rotation);
+    let t = x.translation.vector;
+    let th = w.norm();
+    let u = if th < 1e-9 {
+        t - 0.5 * w.cross(&t)
+    } else {
+        let wx = skew(&w);
+        let c = 1.0 / (th * th) - (1.0 + th.cos()) / (2.0 * th * th.sin());
+        (Matrix3::identity() - 0.5 * wx + c * wx * wx) * t
+    };
+    Vector6::new(w.x, w.y, w.z, u.x, u.y, u.z)
+}
+
+/// `ρ(‖L⁻¹ r‖)` of one factor (its `"noise"` and `"robust"`).
+fn loss(f: &Value, r: &[f64]) -> f64 {
+    let n = &f["noise"];
+    let e2 = if n["type"] == "diagonal" {
+        let s: Vec<f64> = serde_json::from_value(n["sigmas"].clone()).unwrap();
+        assert_eq!(s.len(), r.len(), "{f}");
+        r.iter()
+            .zip(&s)
+            .map(|(ri, si)| (ri / si).powi(2))
+            .sum::<f64>()
+    } else {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(n["covariance"].clone()).unwrap();
+        let m = r.len();
+        let cov = DMatrix::from_fn(m, m, |i, j| rows[i][j]);
+        let rv = DVector::from_column_slice(r);
+        let l = cov.cholesky().expect("covariance positive definite");
+        let e = l.l().solve_lower_triangular(&rv).unwrap();
+        e.norm_squared()
+    };
+    let e = e2.sqrt();
+    match f["robust"]["type"].as_str() {
+        None => 0.5 * e2,
+        Some("huber") => {
+            let k = f["robust"]["k"].as_f64().unwrap();
+            if e <= k { 0.5 * e2 } else { k * (e - 0.5 * k) }
+        }
+        Some("cauchy") => {
+            let k = f["robust"]["k"].as_f64().unwrap();
+            0.5 * k * k * (e2 / (k * k)).ln_1p()
+        }
+        Some(other) => panic!("kernel {other}"),
+    }
+}
+
+/// The residual of one factor from the documented table.
+fn residual(f: &Value, x: &HashMap<String, Var>) -> Vec<f64> {
+    let keys: Vec<&str> = f["keys"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_str().unwrap())
+        .collect();
+    let p = |i: usize| match x[keys[i]] {
+        Var::Pose(p) => p,
+        Var::Vec3(_) => panic!("{} is not a pose", keys[i]),
+    };
+    let v = |i: usize| match x[keys[i]] {
+        Var::Vec3(v) => v,
+        Var::Pose(_) => panic!("{} is not a vector", keys[i]),
+    };
+    let m = &f["measurement"];
+    match f["type"].as_str().unwrap() {
+        "PriorFactorPose3" => pose_log(&(pose(m).inverse() * p(0))).as_slice().to_vec(),
+        "BetweenFactorPose3" => pose_log(&(pose(m).inverse() * p(0).inverse() * p(1)))
+            .as_slice()
+            .to_vec(),
+        "PoseRotationPrior" => rot_log(&(quat(&m["quaternion"]).inverse() * p(0).rotation))
+            .as_slice()
+            .to_vec(),
+        "WalkCouplingFactor" => {
+            let sections: Vec<SectionModel> =
+                serde_json::from_value(m["sections"].clone()).unwrap();
+            let tendons: Vec<Vec<f64>> = serde_json::from_value(m["tendons"].clone()).unwrap();
+            let lengths: Vec<[f64; 3]> = tendons
+                .iter()
+                .enumerate()
+                .map(|(k, u)| {
+                    let w = v(2 + k);
+                    [u[0] + w.x, u[1] + w.y, u[2] + w.z]
+                })
+                .collect();
+            let fk = kresling::kinematics::forward(&sections, &lengths, &Isometry3::identity())
+                .unwrap()
+                .tip();
+            pose_log(&(fk.inverse() * p(0).inverse() * p(1)))
+                .as_slice()
+                .to_vec()
+        }
+        "AhrsRotationFactor" => {
+            let b = UnitQuaternion::from_scaled_axis(v(1));
+            rot_log(&(b * p(0).rotation * quat(&m["quaternion"]).inverse()))
+                .as_slice()
+                .to_vec()
+        }
+        "GyroRotationFactor" => {
+            let dt = m["dt"].as_f64().unwrap();
+            let inc = UnitQuaternion::from_scaled_axis((v3(&m["omega"]) - v(2)) * dt);
+            rot_log(&(inc.inverse() * p(0).rotation.inverse() * p(1).rotation))
+                .as_slice()
+                .to_vec()
+        }
+        "PriorFactorVector3" => (v(0) - v3(m)).as_slice().to_vec(),
+        "BetweenFactorVector3" => (v(1) - v(0) - v3(m)).as_slice().to_vec(),
+        other => panic!("factor type {other} not covered by this test"),
+    }
+}
+
+fn cost(doc: &Value, x: &HashMap<String, Var>) -> f64 {
+    doc["factors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| loss(f, &residual(f, x)))
+        .sum()
+}
+
+/// Export `scene` (with `extra` lines in `[estimators.smoother]`) and check
+/// both costs; returns the factor types seen.
+fn check(scene: &str, extra: &str) -> Vec<String> {
+    let d = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/scenes/{scene}.toml"))
+        .unwrap()
+        .replace("../models/", &format!("{root}/models/"))
+        + "[estimators.smoother]\n"
+        + extra;
+    let f = d.path().join("s.toml");
+    std::fs::write(&f, text).unwrap();
+    let g = d.path().join("g.json");
+    let out = d.path().join("out");
+    cli::ok(&[
+        "run",
+        f.to_str().unwrap(),
+        "--estimators",
+        "smoother",
+        "--no-render",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--export-graph",
+        g.to_str().unwrap(),
+    ]);
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&g).unwrap()).unwrap();
+    let types: HashMap<&str, &str> = doc["variables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| (v["key"].as_str().unwrap(), v["type"].as_str().unwrap()))
+        .collect();
+    let initial: HashMap<String, Var> = doc["variables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            let k = v["key"].as_str().unwrap();
+            (k.to_string(), var(types[k], &v["initial"]))
+        })
+        .collect();
+    let opt = &doc["optimized"];
+    assert!(opt.is_object(), "{scene} {extra}: the solve converged");
+    let optimized: HashMap<String, Var> = opt["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            let k = v["key"].as_str().unwrap();
+            (k.to_string(), var(types[k], &v["value"]))
+        })
+        .collect();
+    for (values, reported) in [(&initial, "initial_cost"), (&optimized, "final_cost")] {
+        let want = opt[reported].as_f64().unwrap();
+        let got = cost(&doc, values);
+        assert!(
+            (got - want).abs() <= 1e-8 * want.abs(),
+            "{scene} {extra}: {reported} {want} reported, {got} from the documented residuals"
+        );
+    }
+    let mut seen: Vec<String> = doc["factors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["type"].as_str().unwrap().to_string())
+        .collect();
+    seen.sort();
+    seen.dedup();
+    seen
+}
+
+#[test]
+fn exported_costs_equal_the_documented_residuals() {
+    let mut all: Vec<String> = Vec::new();
+    for (scene, extra) in [
+        // walk coupling, AHRS-bias factors, vector priors and steps, anchors
+        ("estimate-free", ""),
+        // gyro factors on raw IMU output
+        ("estimate-climb-raw", ""),
+        // PCC coupling as a between factor, rotation-only priors, Cauchy
+        (
+            "estimate-free",
+            "walk_states = false\nahrs_bias = false\nkernel = \"cauchy\"\n",
+        ),
+    ] {
+        all.extend(check(scene, extra));
+    }
+    all.sort();
+    all.dedup();
+    assert_eq!(
+        all,
+        [
+            "AhrsRotationFactor",
+            "BetweenFactorPose3",
+            "BetweenFactorVector3",
+            "GyroRotationFactor",
+            "PoseRotationPrior",
+            "PriorFactorPose3",
+            "PriorFactorVector3",
+            "WalkCouplingFactor",
+        ],
+        "every factor type but the wall's is exercised"
+    );
+}
