@@ -26,8 +26,9 @@
 //! kernel_k = 2.8          # the kernel's threshold (whitened units)
 //! coupling_floor = [8.7e-4, 5e-5]  # σ added to every PCC coupling (rad, m)
 //! prior_sigma = [1e-5, 1e-6]  # σ of the known initial bottom pose (rad, m)
-//! calibration = [0.03, 0.02, 0.001]  # prior σ of the calibration, propagated
-//!                         # into every coupling (omit: [estimators.eskf]'s)
+//! calibration = [0.03, 0.02, 0.001]  # prior σ of the calibration (estimated
+//!                         # with calibration_states, else consider or folded
+//!                         # into every coupling; omit: [estimators.eskf]'s)
 //! window = 50             # fixed-lag window (samples, ≥ 2)
 //! max_iterations = 100    # LM cap of the batch solve
 //! tolerance = 1e-8        # LM relative cost-decrease tolerance
@@ -37,6 +38,7 @@
 //! ahrs_bias = true        # estimate the AHRS orientation biases (random walks)
 //! consider = true         # calibration, tendon walk, AHRS bias as consider parameters
 //! walk_states = true      # tendon-walk variables in the graph
+//! calibration_states = false  # calibration variables in the graph (estimated)
 //! wall = false            # wall-contact factor on the anchored disk
 //! ```
 //!
@@ -151,6 +153,12 @@ pub struct SmootherSpec {
     /// sections): the coupling becomes `T ≈ B·FK(u + w)`. The walk then
     /// leaves the consider parameters.
     pub walk_states: bool,
+    /// Calibration variables in the graph (one `[δr, δs, δL]` per section,
+    /// with the prior σ of `calibration`, at most 3 sections): the
+    /// coupling becomes `T ≈ B·FK_c(u)` and the smoothers estimate the
+    /// calibration with the poses. The calibration then leaves the consider
+    /// parameters. Without a calibration σ there is nothing to estimate.
+    pub calibration_states: bool,
     /// Keep only the white noise in the graph and add the calibration, the
     /// tendon walk and the AHRS bias as consider parameters to the
     /// covariance ([`super::consider`]). Off: they are folded into the
@@ -194,6 +202,7 @@ impl Default for SmootherSpec {
             ahrs_bias: true,
             consider: true,
             walk_states: true,
+            calibration_states: false,
             kernel: super::smoother::Robust::Huber(2.8),
             coupling_floor: [0.05f64.to_radians(), 5e-5],
             prior_sigma: [1e-5, 1e-6],
@@ -434,5 +443,6 @@ fn read_smoother(e: &Table<'_>, s: &mut SmootherSpec) {
     s.ahrs_bias = bool_field(e, "ahrs_bias", s.ahrs_bias);
     s.consider = bool_field(e, "consider", s.consider);
     s.walk_states = bool_field(e, "walk_states", s.walk_states);
+    s.calibration_states = bool_field(e, "calibration_states", s.calibration_states);
     s.wall = bool_field(e, "wall", s.wall);
 }

@@ -34,7 +34,9 @@ use crate::sensors::imu::{ImuData, ImuSpec};
 ///   over the run), the largest axis on every axis;
 /// * the gyro figures from the IMU model's gyroscope (bias walk per √s:
 ///   `bias_instability/√100 s`, as [`crate::sensors::imu`] simulates it);
-/// * calibration: [`SmootherSpec::calibration`], else the ESKF's prior.
+/// * calibration: [`SmootherSpec::calibration`], else the ESKF's prior: as
+///   variables with [`SmootherSpec::calibration_states`] (1 to 3
+///   sections), else a consider parameter, else folded into the couplings.
 pub fn config(
     spec: &EstimatorsSpec,
     imu: Option<&ImuSpec>,
@@ -72,11 +74,21 @@ pub fn config(
         s.coupling_floor[1],
         s.coupling_floor[1],
     ];
-    cfg.calibration = if s.consider {
-        None
-    } else {
-        s.calibration.or(spec.eskf.calibration)
-    };
+    let calibration = s
+        .calibration
+        .or(spec.eskf.calibration)
+        .filter(|c| c.iter().any(|x| *x > 0.0));
+    let calib_vars = s.calibration_states
+        && (1..=crate::estimation::smoother::variables::MAX_WALK_SECTIONS).contains(&sections);
+    match calibration {
+        Some(c) if calib_vars => {
+            // a σ of 0 (a parameter known exactly) as a tight prior
+            cfg.calibration_variables = Some(c.map(|x| x.max(1e-9)));
+            cfg.calib_sections = sections;
+        }
+        Some(c) if !s.consider => cfg.calibration = Some(c),
+        _ => {}
+    }
     cfg.imu_robust = s.kernel;
     cfg.prior_sigmas = [
         s.prior_sigma[0],
@@ -219,7 +231,12 @@ impl Problem<'_> {
     fn sources_for(&self, cfg: &SmootherConfig) -> Option<crate::estimation::consider::Sources> {
         let s = &self.spec.smoother;
         s.consider.then(|| crate::estimation::consider::Sources {
-            calibration: s.calibration.or(self.spec.eskf.calibration),
+            // calibration variables carry the calibration themselves
+            calibration: if cfg.calibration_variables.is_some() {
+                None
+            } else {
+                s.calibration.or(self.spec.eskf.calibration)
+            },
             // walk variables carry the walk themselves
             walk: if cfg.walk.is_some() {
                 0.0

@@ -1,7 +1,8 @@
 //! Block-tridiagonal normal equations and their O(N) Cholesky factor.
 //!
 //! With the variables ordered by sample (block size `d`: 12 + 6 with bias
-//! variables + 3 per walking section; fixed-size kernels for 12 to 27), the
+//! variables + 3 per walking and per calibrated section; fixed-size kernels
+//! for 12 to 36), the
 //! Gauss–Newton information matrix is
 //!
 //! ```text
@@ -51,7 +52,7 @@ pub struct BlockSystem {
 
 /// `match` a block size `d` onto the fixed-size kernels: every size a
 /// [`super::variables::Layout`] can have (12, + 6 with bias variables, + 3
-/// per walking section, at most 3 of them), with the const `$D` bound to
+/// per walking and per calibrated section, at most 3 of each), with the const `$D` bound to
 /// `d` in `$fixed`; any other size runs `$slow`.
 macro_rules! by_block_size {
     ($d:expr, $D:ident => $fixed:expr, _ => $slow:expr) => {
@@ -78,6 +79,18 @@ macro_rules! by_block_size {
             }
             27 => {
                 const $D: usize = 27;
+                $fixed
+            }
+            30 => {
+                const $D: usize = 30;
+                $fixed
+            }
+            33 => {
+                const $D: usize = 33;
+                $fixed
+            }
+            36 => {
+                const $D: usize = 36;
                 $fixed
             }
             _ => $slow,

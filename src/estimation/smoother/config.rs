@@ -32,6 +32,18 @@ pub struct SmootherConfig {
     /// [`crate::estimation::model`]), propagated into every coupling as
     /// `J_c Σ_c J_cᵀ`; `None`: the model is taken as exact.
     pub calibration: Option<[f64; 3]>,
+    /// Calibration variables `C_k(i)` for every section (`calib_sections`
+    /// of them, the model's section count), with this prior σ of
+    /// `[δr, δs, δL]`: the coupling becomes `T ≈ B·FK_c(u)`, the sections
+    /// with the calibration applied ([`super::factors`]), and the
+    /// calibration is estimated with the poses instead of being folded
+    /// into the couplings' σ (exclusive with `calibration`). A per-sample
+    /// copy tied by tight steps ([`super::graph::CALIB_STEP`]) keeps the
+    /// normal equations block-tridiagonal.
+    pub calibration_variables: Option<[f64; 3]>,
+    /// Sections with calibration variables (0 without; set with
+    /// `calibration_variables`).
+    pub calib_sections: usize,
     /// Robust kernel of the PCC coupling factors.
     pub coupling_robust: Robust,
     /// Anchor factor sigmas, rotation (rad) then position (m): tight.
@@ -92,6 +104,8 @@ impl Default for SmootherConfig {
             actuator_sigma: 2e-4,
             coupling_floor: [0.05 * deg, 0.05 * deg, 0.05 * deg, 5e-5, 5e-5, 5e-5],
             calibration: None,
+            calibration_variables: None,
+            calib_sections: 0,
             coupling_robust: Robust::None,
             anchor_sigmas: [1e-3 * deg, 1e-3 * deg, 1e-3 * deg, 1e-6, 1e-6, 1e-6],
             imu_sigmas: [1.0 * deg, 1.0 * deg, 1.0 * deg],
@@ -123,6 +137,7 @@ impl SmootherConfig {
         Layout {
             bias: self.use_gyro || self.ahrs_bias.is_some(),
             walk: self.walk_sections,
+            calib: self.calib_sections,
         }
     }
 
@@ -192,7 +207,34 @@ impl SmootherConfig {
                 "every σ must be finite and ≥ 0",
             );
         }
-        Ok(())
+        match self.calibration_variables {
+            Some(c) if !c.iter().all(positive) => fail(
+                "calibration_variables",
+                format!("{c:?}"),
+                "every σ must be finite and > 0",
+            ),
+            Some(c) if self.calibration.is_some() => fail(
+                "calibration_variables",
+                format!("{c:?}"),
+                "cannot be estimated and folded into the couplings (calibration) at once",
+            ),
+            Some(_)
+                if self.calib_sections == 0
+                    || self.calib_sections > variables::MAX_WALK_SECTIONS =>
+            {
+                fail(
+                    "calib_sections",
+                    self.calib_sections.to_string(),
+                    "calibration variables need 1 to 3 sections",
+                )
+            }
+            None if self.calib_sections != 0 => fail(
+                "calib_sections",
+                self.calib_sections.to_string(),
+                "must be 0 without calibration_variables",
+            ),
+            _ => Ok(()),
+        }
     }
 
     /// The AHRS bias (not with gyro biases, positive σ) and the tendon walk

@@ -164,13 +164,7 @@ impl FixedLag {
         pipe: Option<&Pipe>,
     ) -> Result<Self, SmootherError> {
         cfg.validate()?;
-        if cfg.walk.is_some() && cfg.walk_sections != model.sections.len() {
-            return Err(SmootherError::InvalidInput {
-                what: "walk_sections".into(),
-                value: cfg.walk_sections.to_string(),
-                rule: "must equal the model's number of sections".into(),
-            });
-        }
+        super::graph::check_sections(cfg, model)?;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SmootherError::InvalidInput {
                 what: "dt".into(),

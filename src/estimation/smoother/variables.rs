@@ -9,13 +9,15 @@
 //! | `G_b(i)` | `g<i>` | `Vector3` | bias of the bottom IMU: its gyro bias (rad/s, body axes) with gyro factors, or its AHRS orientation bias (rad, world axes) with AHRS-bias factors; only with one of them |
 //! | `G_t(i)` | `h<i>` | `Vector3` | the same for the top IMU |
 //! | `W_k(i)` | `u<i>`, `v<i>`, `w<i>` (sections 0, 1, 2) | `Vector3` | tendon-length walk of section `k` (m), only with walk variables |
+//! | `C_k(i)` | `c<i>`, `d<i>`, `e<i>` (sections 0, 1, 2) | `Vector3` | calibration `[δr, δs, δL]` of section `k` (relative tendon-radius error, relative arc-length error, link offset in m; [`crate::estimation::model`]), only with calibration variables: one per sample, chained by tight steps, so a constant of the run |
 //!
 //! The GTSAM symbol is `Symbol(c, i)`, whose integer key is
 //! `(c as u64) << 56 | i` (what `gtsam.symbol('b', i)` returns).
 //!
 //! The variables are ordered **by sample**: sample `i`'s block is
-//! `[B(i) (6), T(i) (6), G_b(i) (3), G_t(i) (3), W_0(i) (3), …]`, 12 + 6
-//! (biases) + 3 per walking section dimensions ([`Layout`]). Every factor touches one sample or two consecutive ones,
+//! `[B(i) (6), T(i) (6), G_b(i) (3), G_t(i) (3), W_0(i) (3), …, C_0(i) (3), …]`,
+//! 12 + 6 (biases) + 3 per walking section + 3 per calibrated section
+//! dimensions ([`Layout`]). Every factor touches one sample or two consecutive ones,
 //! so the normal equations are block-tridiagonal in this order.
 //!
 //! Pose perturbations are `ξ = [φ; ρ]` (rotation first) in the product
@@ -60,6 +62,17 @@ pub struct WalkKey {
     pub sample: usize,
 }
 
+/// Key of a calibration variable `C_k(i)`: section `k`'s `[δr, δs, δL]`
+/// at sample `i` (a copy per sample keeps the normal equations
+/// block-tridiagonal; the copies are tied by tight steps).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CalibKey {
+    /// Section (0 = bottom).
+    pub section: usize,
+    /// Sample index.
+    pub sample: usize,
+}
+
 /// Any variable's key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Key {
@@ -69,6 +82,8 @@ pub enum Key {
     Bias(BiasKey),
     /// A section's tendon walk.
     Walk(WalkKey),
+    /// A section's calibration.
+    Calib(CalibKey),
 }
 
 /// `B(i)`.
@@ -106,6 +121,7 @@ impl Key {
             Key::Pose(k) => k.sample,
             Key::Bias(k) => k.sample,
             Key::Walk(k) => k.sample,
+            Key::Calib(k) => k.sample,
         }
     }
 
@@ -121,6 +137,7 @@ impl Key {
             }) => 'g',
             Key::Bias(BiasKey { disk: End::Top, .. }) => 'h',
             Key::Walk(k) => WALK_CHARS[k.section.min(MAX_WALK_SECTIONS - 1)],
+            Key::Calib(k) => CALIB_CHARS[k.section.min(MAX_WALK_SECTIONS - 1)],
         }
     }
 
@@ -147,6 +164,10 @@ impl Key {
                 section: WALK_CHARS.iter().position(|x| *x == c).unwrap_or(0),
                 sample: i,
             }),
+            c if CALIB_CHARS.contains(&c) => Key::Calib(CalibKey {
+                section: CALIB_CHARS.iter().position(|x| *x == c).unwrap_or(0),
+                sample: i,
+            }),
             _ => return None,
         })
     }
@@ -155,7 +176,7 @@ impl Key {
     pub fn dim(&self) -> usize {
         match self {
             Key::Pose(_) => 6,
-            Key::Bias(_) | Key::Walk(_) => 3,
+            Key::Bias(_) | Key::Walk(_) | Key::Calib(_) => 3,
         }
     }
 }
@@ -179,6 +200,7 @@ impl From<BiasKey> for Key {
 }
 
 const WALK_CHARS: [char; MAX_WALK_SECTIONS] = ['u', 'v', 'w'];
+const CALIB_CHARS: [char; MAX_WALK_SECTIONS] = ['c', 'd', 'e'];
 
 /// Which variables every sample holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -187,6 +209,8 @@ pub struct Layout {
     pub bias: bool,
     /// Sections with tendon-walk variables `W_k(i)` (0: none).
     pub walk: usize,
+    /// Sections with calibration variables `C_k(i)` (0: none).
+    pub calib: usize,
 }
 
 impl Layout {
@@ -194,12 +218,23 @@ impl Layout {
     pub const POSES: Layout = Layout {
         bias: false,
         walk: 0,
+        calib: 0,
     };
 
     /// Dimension of one sample's block: 12, + 6 with biases, + 3 per
-    /// walking section.
+    /// walking section, + 3 per calibrated section.
     pub fn dim(&self) -> usize {
-        12 + if self.bias { 6 } else { 0 } + 3 * self.walk
+        self.calib_offset() + 3 * self.calib
+    }
+
+    /// Offset of `W_0(i)` in a sample's block.
+    fn walk_offset(&self) -> usize {
+        12 + if self.bias { 6 } else { 0 }
+    }
+
+    /// Offset of `C_0(i)` in a sample's block.
+    fn calib_offset(&self) -> usize {
+        self.walk_offset() + 3 * self.walk
     }
 
     /// Offset of a variable inside its sample's block, or `None` when the
@@ -212,10 +247,10 @@ impl Layout {
             Key::Pose(PoseKey { disk: End::Top, .. }) => Some(6),
             Key::Bias(k) if self.bias => Some(if k.disk == End::Bottom { 12 } else { 15 }),
             Key::Bias(_) => None,
-            Key::Walk(k) if k.section < self.walk => {
-                Some(12 + if self.bias { 6 } else { 0 } + 3 * k.section)
-            }
+            Key::Walk(k) if k.section < self.walk => Some(self.walk_offset() + 3 * k.section),
             Key::Walk(_) => None,
+            Key::Calib(k) if k.section < self.calib => Some(self.calib_offset() + 3 * k.section),
+            Key::Calib(_) => None,
         }
     }
 
@@ -228,6 +263,9 @@ impl Layout {
         }
         for section in 0..self.walk {
             out.push(Key::Walk(WalkKey { section, sample: i }));
+        }
+        for section in 0..self.calib {
+            out.push(Key::Calib(CalibKey { section, sample: i }));
         }
         out
     }
@@ -247,6 +285,9 @@ pub struct SampleState {
     pub bias_top: Vector3<f64>,
     /// `W_k(i)` (m), sections beyond the layout's zero and ignored.
     pub walk: [Vector3<f64>; MAX_WALK_SECTIONS],
+    /// `C_k(i)` (`[δr, δs, δL]`), sections beyond the layout's zero and
+    /// ignored.
+    pub calib: [Vector3<f64>; MAX_WALK_SECTIONS],
 }
 
 impl SampleState {
@@ -258,6 +299,7 @@ impl SampleState {
             bias_bottom: Vector3::zeros(),
             bias_top: Vector3::zeros(),
             walk: [Vector3::zeros(); MAX_WALK_SECTIONS],
+            calib: [Vector3::zeros(); MAX_WALK_SECTIONS],
         }
     }
 
@@ -289,9 +331,13 @@ impl SampleState {
             out.bias_bottom += Vector3::from_column_slice(&delta[12..15]);
             out.bias_top += Vector3::from_column_slice(&delta[15..18]);
         }
-        let o = if layout.bias { 18 } else { 12 };
+        let o = layout.walk_offset();
         for k in 0..layout.walk {
             out.walk[k] += Vector3::from_column_slice(&delta[o + 3 * k..o + 3 * k + 3]);
+        }
+        let o = layout.calib_offset();
+        for k in 0..layout.calib {
+            out.calib[k] += Vector3::from_column_slice(&delta[o + 3 * k..o + 3 * k + 3]);
         }
         out
     }
@@ -307,6 +353,9 @@ impl SampleState {
         }
         for k in 0..layout.walk {
             out.extend_from_slice((self.walk[k] - base.walk[k]).as_slice());
+        }
+        for k in 0..layout.calib {
+            out.extend_from_slice((self.calib[k] - base.calib[k]).as_slice());
         }
         out
     }
@@ -353,6 +402,14 @@ impl Values {
         self.samples
             .get(k.sample)
             .and_then(|s| s.walk.get(k.section))
+    }
+
+    /// The calibration of `k` (`None` for a sample out of range or a
+    /// section beyond the most).
+    pub fn calib(&self, k: &CalibKey) -> Option<&Vector3<f64>> {
+        self.samples
+            .get(k.sample)
+            .and_then(|s| s.calib.get(k.section))
     }
 
     /// `x ⊕ δ` for a full tangent vector (`N · d` entries, sample-major).

@@ -100,6 +100,7 @@ pub(super) fn value_json(layout: Layout, s: &SampleState, k: &Key) -> ValueJson 
         Key::Pose(p) => ValueJson::Pose(pose_json(s.pose(p.disk))),
         Key::Bias(b) => ValueJson::Vector(v3(s.bias(b.disk))),
         Key::Walk(w) => ValueJson::Vector(v3(&s.walk[w.section])),
+        Key::Calib(c) => ValueJson::Vector(v3(&s.calib[c.section])),
     }
 }
 

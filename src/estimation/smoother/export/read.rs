@@ -64,6 +64,9 @@ fn values_from<'a>(
                 crate::locomotion::gait::End::Top => samples[i].bias_top = Vector3::from(*x),
             },
             (Key::Walk(w), ValueJson::Vector(x)) => samples[i].walk[w.section] = Vector3::from(*x),
+            (Key::Calib(c), ValueJson::Vector(x)) => {
+                samples[i].calib[c.section] = Vector3::from(*x)
+            }
             _ => {
                 return Err(SmootherError::Json(format!(
                     "{what}: key {ks} has a value of the wrong type"
@@ -128,15 +131,20 @@ fn check_header(doc: &GraphJson) -> Result<Layout, SmootherError> {
             doc.format, doc.version
         )));
     }
-    if doc.walk_sections > MAX_WALK_SECTIONS {
-        return Err(SmootherError::Json(format!(
-            "walk_sections = {}: at most {}",
-            doc.walk_sections, MAX_WALK_SECTIONS
-        )));
+    for (name, v) in [
+        ("walk_sections", doc.walk_sections),
+        ("calib_sections", doc.calib_sections),
+    ] {
+        if v > MAX_WALK_SECTIONS {
+            return Err(SmootherError::Json(format!(
+                "{name} = {v}: at most {MAX_WALK_SECTIONS}"
+            )));
+        }
     }
     Ok(Layout {
         bias: doc.gyro_bias,
         walk: doc.walk_sections,
+        calib: doc.calib_sections,
     })
 }
 

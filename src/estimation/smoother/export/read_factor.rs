@@ -7,7 +7,7 @@ use super::convert::{noise_from, pose_from, quat, robust_from};
 use super::schema::{FactorJson, GyroJson, PoseJson, QuatJson, WalkCouplingJson, WallJson};
 use crate::estimation::smoother::error::SmootherError;
 use crate::estimation::smoother::factors::{BetweenRole, Factor, FactorKind};
-use crate::estimation::smoother::variables::{BiasKey, Key, PoseKey, WalkKey};
+use crate::estimation::smoother::variables::{BiasKey, CalibKey, Key, PoseKey, WalkKey};
 
 pub(super) fn parse_key(s: &str, what: &str) -> Result<Key, SmootherError> {
     Key::parse(s).ok_or_else(|| SmootherError::Json(format!("{what}: bad key {s:?}")))
@@ -36,6 +36,15 @@ fn walk_key(s: &str, what: &str) -> Result<WalkKey, SmootherError> {
         Key::Walk(k) => Ok(k),
         _ => Err(SmootherError::Json(format!(
             "{what}: {s} is not a walk key"
+        ))),
+    }
+}
+
+fn calib_key(s: &str, what: &str) -> Result<CalibKey, SmootherError> {
+    match parse_key(s, what)? {
+        Key::Calib(k) => Ok(k),
+        _ => Err(SmootherError::Json(format!(
+            "{what}: {s} is not a calibration key"
         ))),
     }
 }
@@ -110,6 +119,16 @@ pub(super) fn factor_from(f: &FactorJson, i: usize) -> Result<Factor, SmootherEr
             noise,
             robust,
         } => (walk_coupling_from(keys, measurement, w)?, noise, robust),
+        FactorJson::CalibratedCouplingFactor {
+            keys,
+            measurement,
+            noise,
+            robust,
+        } => (
+            calibrated_coupling_from(keys, measurement, w)?,
+            noise,
+            robust,
+        ),
         FactorJson::WallDistanceFactor {
             keys,
             measurement,
@@ -210,9 +229,10 @@ fn prior_vector_from(
     arity(keys, 1, w)?;
     Ok(match parse_key(&keys[0], w)? {
         Key::Walk(key) if measurement.iter().all(|v| *v == 0.0) => FactorKind::PriorWalk { key },
-        Key::Walk(_) => {
+        Key::Calib(key) if measurement.iter().all(|v| *v == 0.0) => FactorKind::PriorCalib { key },
+        Key::Walk(_) | Key::Calib(_) => {
             return Err(SmootherError::Json(format!(
-                "{w}: a walk prior has a zero measurement"
+                "{w}: a walk or calibration prior has a zero measurement"
             )));
         }
         _ => FactorKind::PriorBias {
@@ -239,6 +259,10 @@ fn between_vector_from(
         Key::Walk(from) => FactorKind::WalkStep {
             from,
             to: walk_key(&keys[1], w)?,
+        },
+        Key::Calib(from) => FactorKind::CalibStep {
+            from,
+            to: calib_key(&keys[1], w)?,
         },
         _ => FactorKind::BiasWalk {
             from: bias_key(&keys[0], w)?,
@@ -276,6 +300,53 @@ fn walk_coupling_from(
         to: pose_key(&keys[1], w)?,
         sections: std::sync::Arc::new(measurement.sections.clone()),
         tendons: measurement.tendons.clone(),
+    })
+}
+
+/// `CalibratedCouplingFactor`: two pose keys, then (with walks) the walk
+/// of each section, then the calibration of each section, all at the
+/// bottom pose's sample, in section order.
+fn calibrated_coupling_from(
+    keys: &[String],
+    measurement: &WalkCouplingJson,
+    w: &str,
+) -> Result<FactorKind, SmootherError> {
+    let n = measurement.sections.len();
+    if n == 0 || measurement.tendons.len() != n {
+        return Err(SmootherError::Json(format!(
+            "{w}: a calibrated coupling needs one tendon triple per section"
+        )));
+    }
+    let walk = keys.len() == 2 + 2 * n;
+    if !walk {
+        arity(keys, 2 + n, w)?;
+    }
+    let from = pose_key(&keys[0], w)?;
+    let sample = from.sample;
+    let extra = &keys[2..];
+    let (walks, calibs) = extra.split_at(if walk { n } else { 0 });
+    for (k, ks) in walks.iter().enumerate() {
+        let wk = walk_key(ks, w)?;
+        if wk.section != k || wk.sample != sample {
+            return Err(SmootherError::Json(format!(
+                "{w}: walk key {ks} must be section {k} at sample {sample}"
+            )));
+        }
+    }
+    for (k, ks) in calibs.iter().enumerate() {
+        let ck = calib_key(ks, w)?;
+        if ck.section != k || ck.sample != sample {
+            return Err(SmootherError::Json(format!(
+                "{w}: calibration key {ks} must be section {k} at sample {sample}"
+            )));
+        }
+    }
+    Ok(FactorKind::CalibratedCoupling {
+        from,
+        to: pose_key(&keys[1], w)?,
+        sections: std::sync::Arc::new(measurement.sections.clone()),
+        tendons: measurement.tendons.clone(),
+        walk,
     })
 }
 

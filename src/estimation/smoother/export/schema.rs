@@ -108,6 +108,12 @@ pub(super) enum FactorJson {
         noise: NoiseJson,
         robust: Option<RobustJson>,
     },
+    CalibratedCouplingFactor {
+        keys: Vec<String>,
+        measurement: WalkCouplingJson,
+        noise: NoiseJson,
+        robust: Option<RobustJson>,
+    },
     AhrsRotationFactor {
         keys: Vec<String>,
         measurement: QuatJson,
@@ -207,6 +213,8 @@ pub(super) struct GraphJson {
     pub(super) gyro_bias: bool,
     #[serde(default)]
     pub(super) walk_sections: usize,
+    #[serde(default)]
+    pub(super) calib_sections: usize,
     pub(super) pipe: Option<PipeJson>,
     pub(super) variables: Vec<VariableJson>,
     pub(super) factors: Vec<FactorJson>,

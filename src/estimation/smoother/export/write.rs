@@ -59,20 +59,33 @@ fn factor_json(f: &Factor, initial: &Values) -> FactorJson {
             noise,
             robust,
         },
-        FactorKind::PriorWalk { .. } => FactorJson::PriorFactorVector3 {
+        FactorKind::CalibratedCoupling {
+            sections, tendons, ..
+        } => FactorJson::CalibratedCouplingFactor {
             keys,
-            measurement: [0.0; 3],
+            measurement: WalkCouplingJson {
+                tendons: tendons.clone(),
+                sections: sections.as_ref().clone(),
+            },
             noise,
             robust,
         },
-        FactorKind::WalkStep { .. } | FactorKind::BiasWalk { .. } => {
-            FactorJson::BetweenFactorVector3 {
+        FactorKind::PriorWalk { .. } | FactorKind::PriorCalib { .. } => {
+            FactorJson::PriorFactorVector3 {
                 keys,
                 measurement: [0.0; 3],
                 noise,
                 robust,
             }
         }
+        FactorKind::WalkStep { .. }
+        | FactorKind::BiasWalk { .. }
+        | FactorKind::CalibStep { .. } => FactorJson::BetweenFactorVector3 {
+            keys,
+            measurement: [0.0; 3],
+            noise,
+            robust,
+        },
         FactorKind::AhrsRotation { measured, .. } => FactorJson::AhrsRotationFactor {
             keys,
             measurement: quat_json(measured),
@@ -202,6 +215,7 @@ pub fn to_json(
         samples: graph.len(),
         gyro_bias: layout.bias,
         walk_sections: layout.walk,
+        calib_sections: layout.calib,
         pipe: graph.pipe().map(pipe_json),
         variables,
         factors: graph

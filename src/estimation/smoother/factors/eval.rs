@@ -5,12 +5,16 @@
 
 use nalgebra::{Point3, Vector6};
 
+use super::calib::{calibrated_coupling_at, calibrated_coupling_into};
 use super::gyro::gyro_into;
 use super::imu::{ahrs_rotation_into, rotation_into};
 use super::jacobians::{JacobianBlocks, Jacobians, Linearized, pad3};
 use super::kind::{Factor, FactorKind};
 use super::pose::{between_pose_into, prior_pose_into};
-use super::vector::{bias_walk_into, prior_bias_into, prior_walk_into, walk_step_into};
+use super::vector::{
+    bias_walk_into, calib_step_into, prior_bias_into, prior_calib_into, prior_walk_into,
+    walk_step_into,
+};
 use super::walk::{walk_coupling, walk_coupling_into, walks_at};
 use super::wall::wall_into;
 use crate::estimation::smoother::se3;
@@ -53,6 +57,15 @@ impl Factor {
                 sections,
                 tendons,
             } => walk_coupling_into(values, from, to, sections, tendons, jac)?,
+            FactorKind::CalibratedCoupling {
+                from,
+                to,
+                sections,
+                tendons,
+                walk,
+            } => calibrated_coupling_into(values, from, to, sections, tendons, *walk, jac)?,
+            FactorKind::PriorCalib { key } => prior_calib_into(values, key, jac)?,
+            FactorKind::CalibStep { from, to } => calib_step_into(values, from, to, jac)?,
             FactorKind::PriorWalk { key } => prior_walk_into(values, key, jac)?,
             FactorKind::WalkStep { from, to } => walk_step_into(values, from, to, jac)?,
             FactorKind::AhrsRotation {
@@ -95,6 +108,15 @@ impl Factor {
                 let w = walks_at(values, from.sample, sections.len())?;
                 walk_coupling(pose(from)?, pose(to)?, sections, tendons, &w)?.0
             }
+            FactorKind::CalibratedCoupling {
+                from,
+                to,
+                sections,
+                tendons,
+                walk,
+            } => calibrated_coupling_at(values, from, to, sections, tendons, *walk)?.r,
+            FactorKind::PriorCalib { key } => pad3(values.calib(key)?),
+            FactorKind::CalibStep { from, to } => pad3(&(values.calib(to)? - values.calib(from)?)),
             FactorKind::PriorWalk { key } => pad3(values.walk(key)?),
             FactorKind::WalkStep { from, to } => pad3(&(values.walk(to)? - values.walk(from)?)),
             FactorKind::AhrsRotation {

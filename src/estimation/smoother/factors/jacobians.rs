@@ -10,9 +10,9 @@ use crate::estimation::smoother::variables::{Key, MAX_WALK_SECTIONS};
 /// Up to three `(key, 6 × 6 block)` pairs.
 pub type JacobianBlocks = [Option<(Key, Matrix6<f64>)>; MAX_KEYS];
 
-/// Most keys of one factor: the walk coupling's two poses and a walk per
-/// section.
-pub const MAX_KEYS: usize = 2 + MAX_WALK_SECTIONS;
+/// Most keys of one factor: the calibrated coupling's two poses, a walk
+/// and a calibration per section.
+pub const MAX_KEYS: usize = 2 + 2 * MAX_WALK_SECTIONS;
 
 /// One factor linearised at some values: whitened, robust-weighted
 /// residual `√w r̃` and Jacobian blocks `√w L⁻¹ J` (rows beyond `dim` zero;

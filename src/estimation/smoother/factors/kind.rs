@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use crate::config::model::SectionModel;
 use crate::estimation::smoother::noise::Gaussian;
 use crate::estimation::smoother::robust::Robust;
-use crate::estimation::smoother::variables::{BiasKey, Key, PoseKey, WalkKey};
+use crate::estimation::smoother::variables::{BiasKey, CalibKey, Key, PoseKey, WalkKey};
 
 /// Why a pose–pose between factor exists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +60,34 @@ pub enum FactorKind {
         sections: std::sync::Arc<Vec<SectionModel>>,
         /// Commanded lengths `u_i`, one triple per section (m).
         tendons: Vec<[f64; 3]>,
+    },
+    /// `Log(FK_c(u + w)⁻¹ B⁻¹ T)`: the PCC coupling of the sections with
+    /// the calibration variables `C_k(i)` applied, and the tendon walks
+    /// `W_k(i)` added to the commanded lengths when `walk`
+    /// ([`super::calib`]).
+    CalibratedCoupling {
+        /// `B(i)`.
+        from: PoseKey,
+        /// `T(i)`.
+        to: PoseKey,
+        /// The nominal sections (the calibration applies to them).
+        sections: std::sync::Arc<Vec<SectionModel>>,
+        /// Commanded lengths `u_i`, one triple per section (m).
+        tendons: Vec<[f64; 3]>,
+        /// The graph has walk variables (keys `W_k(i)` after the poses).
+        walk: bool,
+    },
+    /// `c` (a calibration's prior, measured 0: the nominal model).
+    PriorCalib {
+        /// The calibration.
+        key: CalibKey,
+    },
+    /// `c_to − c_from`.
+    CalibStep {
+        /// `C_k(i−1)`.
+        from: CalibKey,
+        /// `C_k(i)`.
+        to: CalibKey,
     },
     /// `w` (a walk's prior, measured 0).
     PriorWalk {
@@ -142,8 +170,12 @@ pub fn residual_dim(kind: &FactorKind) -> usize {
     match kind {
         FactorKind::PriorPose { .. }
         | FactorKind::BetweenPose { .. }
-        | FactorKind::WalkCoupling { .. } => 6,
-        FactorKind::PriorWalk { .. } | FactorKind::WalkStep { .. } => 3,
+        | FactorKind::WalkCoupling { .. }
+        | FactorKind::CalibratedCoupling { .. } => 6,
+        FactorKind::PriorWalk { .. }
+        | FactorKind::WalkStep { .. }
+        | FactorKind::PriorCalib { .. }
+        | FactorKind::CalibStep { .. } => 3,
         FactorKind::Rotation { .. }
         | FactorKind::AhrsRotation { .. }
         | FactorKind::Gyro { .. }
@@ -173,8 +205,29 @@ impl Factor {
                 }
                 k
             }
+            FactorKind::CalibratedCoupling {
+                from,
+                to,
+                sections,
+                walk,
+                ..
+            } => {
+                let mut k = vec![Key::Pose(*from), Key::Pose(*to)];
+                let sample = from.sample;
+                if *walk {
+                    k.extend(
+                        (0..sections.len()).map(|section| Key::Walk(WalkKey { section, sample })),
+                    );
+                }
+                k.extend(
+                    (0..sections.len()).map(|section| Key::Calib(CalibKey { section, sample })),
+                );
+                k
+            }
             FactorKind::PriorWalk { key } => vec![Key::Walk(*key)],
             FactorKind::WalkStep { from, to } => vec![Key::Walk(*from), Key::Walk(*to)],
+            FactorKind::PriorCalib { key } => vec![Key::Calib(*key)],
+            FactorKind::CalibStep { from, to } => vec![Key::Calib(*from), Key::Calib(*to)],
             FactorKind::AhrsRotation { key, bias, .. } => vec![Key::Pose(*key), Key::Bias(*bias)],
             FactorKind::Gyro { from, to, bias, .. } => {
                 vec![Key::Pose(*from), Key::Pose(*to), Key::Bias(*bias)]
@@ -212,9 +265,15 @@ impl Factor {
                 p(key);
                 q(bias)
             }
-            FactorKind::WalkCoupling { from, to, .. } => {
+            FactorKind::WalkCoupling { from, to, .. }
+            | FactorKind::CalibratedCoupling { from, to, .. } => {
                 p(from);
                 p(to)
+            }
+            FactorKind::PriorCalib { key } => key.sample = f(key.sample),
+            FactorKind::CalibStep { from, to } => {
+                from.sample = f(from.sample);
+                to.sample = f(to.sample);
             }
             FactorKind::PriorWalk { key } => key.sample = f(key.sample),
             FactorKind::WalkStep { from, to } => {
@@ -238,7 +297,10 @@ impl Factor {
     pub(super) fn key_count(&self) -> usize {
         match &self.kind {
             FactorKind::WalkCoupling { sections, .. } => 2 + sections.len(),
-            FactorKind::WalkStep { .. } => 2,
+            FactorKind::CalibratedCoupling { sections, walk, .. } => {
+                2 + sections.len() * if *walk { 2 } else { 1 }
+            }
+            FactorKind::WalkStep { .. } | FactorKind::CalibStep { .. } => 2,
             FactorKind::Gyro { .. } => 3,
             FactorKind::BetweenPose { .. }
             | FactorKind::BiasWalk { .. }

@@ -23,6 +23,10 @@
 //! | bias prior | `G` | `b − b̄` (3) | `PriorFactor<Vector3>` |
 //! | bias random walk | `G(i−1), G(i)` | `b_i − b_{i−1}` (3) | `BetweenFactor<Vector3>`, `Z = 0` |
 //! | wall contact | `X` | `d(p) − (R_pipe − r_body)` (1) | custom |
+//! | walk coupling | `B(i), T(i), W_k(i)` | `Log(FK(u + w)⁻¹ B⁻¹ T)` (6) | custom |
+//! | calibrated coupling | `B(i), T(i), [W_k(i)], C_k(i)` | `Log(FK_c(u + w)⁻¹ B⁻¹ T)` (6) | custom |
+//! | walk, calibration prior | `W`, `C` | `w`, `c` (3) | `PriorFactor<Vector3>`, `Z = 0` |
+//! | walk, calibration step | `W(i−1), W(i)`; `C(i−1), C(i)` | `w_i − w_{i−1}`, `c_i − c_{i−1}` (3) | `BetweenFactor<Vector3>`, `Z = 0` |
 //!
 //! `Log` is SE(3)'s (GTSAM `Pose3::Logmap`, see [`super::se3`]) or SO(3)'s;
 //! `d(p)` is the distance of the disk centre from the pipe centreline.
@@ -46,11 +50,12 @@
 //! Layout of this module: [`FactorKind`] and [`Factor`] (what a factor is,
 //! its keys) in `kind`; the residual and Jacobian of each family in its own
 //! file (`pose`: priors and between factors; `walk`: the tendon-walk
-//! coupling; `imu`: IMU and AHRS orientation; `gyro`; `vector`: priors and
+//! coupling; `calib`: the calibrated coupling; `imu`: IMU and AHRS orientation; `gyro`; `vector`: priors and
 //! random walks of bias and walk variables; `wall`); the shared Jacobian
 //! containers in `jacobians`; and the evaluation of a factor at some
 //! values (residual, Jacobians, whitening, robust weight) in `eval`.
 
+mod calib;
 mod eval;
 mod gyro;
 mod imu;
@@ -64,6 +69,7 @@ mod wall;
 #[cfg(test)]
 mod tests;
 
+pub use calib::{CalibCouplingLin, calibrated_coupling};
 pub use gyro::gyro;
 pub use imu::{ahrs_rotation, rotation};
 pub use jacobians::{JacobianBlocks, Jacobians, Linearized, MAX_KEYS};

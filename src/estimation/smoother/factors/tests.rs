@@ -268,6 +268,7 @@ fn residual_alone_equals_the_linearised_residual() {
         layout: Layout {
             bias: true,
             walk: 0,
+            calib: 0,
         },
         samples: vec![st, SampleState::new(xj, xi)],
     };
@@ -342,6 +343,7 @@ fn every_factor_kind_jacobian_through_the_factor_interface() {
     let layout = Layout {
         bias: true,
         walk: 0,
+        calib: 0,
     };
     let mut s0 = SampleState::new(xi, xj);
     s0.bias_bottom = Vector3::new(0.01, -0.02, 0.03);
@@ -431,6 +433,125 @@ fn every_factor_kind_jacobian_through_the_factor_interface() {
     }
 }
 
+/// The calibrated coupling, with and without walks, and the calibration's
+/// prior and step, through the [`Factor`] interface: each Jacobian block
+/// against central differences of the residual; the residual at zero
+/// calibration equals the walk coupling's (or the between factor's), and
+/// at a non-zero one the between factor of the calibrated model's FK.
+#[test]
+fn calibrated_coupling_jacobians_and_residual() {
+    use crate::estimation::smoother::variables::CalibKey;
+    let m = crate::RobotModel::load(std::path::Path::new("models/kresling-3.toml")).unwrap();
+    let u = vec![
+        [0.05, 0.06, 0.045],
+        [0.045, 0.046, 0.044],
+        [0.04, 0.05, 0.06],
+    ];
+    let sections = std::sync::Arc::new(m.sections.clone());
+    let (xi, xj, _) = poses().remove(0);
+    for walk in [false, true] {
+        let layout = Layout {
+            bias: false,
+            walk: if walk { 3 } else { 0 },
+            calib: 3,
+        };
+        let mut s0 = SampleState::new(xi, xj);
+        s0.walk = [
+            Vector3::new(1e-4, -2e-4, 5e-5),
+            Vector3::new(0.0, 3e-4, -1e-4),
+            Vector3::new(-2e-4, 0.0, 1e-4),
+        ];
+        s0.calib = [
+            Vector3::new(0.03, -0.02, 1e-3),
+            Vector3::new(-0.01, 0.01, -5e-4),
+            Vector3::new(0.02, 0.015, 2e-3),
+        ];
+        let mut s1 = s0;
+        s1.calib[1] += Vector3::new(1e-3, -2e-3, 1e-4);
+        let v = Values {
+            layout,
+            samples: vec![s0, s1],
+        };
+        let ck = |section, sample| CalibKey { section, sample };
+        let coupling = FactorKind::CalibratedCoupling {
+            from: PoseKey::new(End::Bottom, 1),
+            to: PoseKey::new(End::Top, 1),
+            sections: sections.clone(),
+            tendons: u.clone(),
+            walk,
+        };
+        let kinds = vec![
+            coupling.clone(),
+            FactorKind::PriorCalib { key: ck(2, 0) },
+            FactorKind::CalibStep {
+                from: ck(1, 0),
+                to: ck(1, 1),
+            },
+        ];
+        for kind in kinds {
+            let dim = residual_dim(&kind);
+            let f = Factor {
+                kind,
+                noise: Gaussian::isotropic(dim, 0.1).unwrap(),
+                robust: Robust::None,
+            };
+            let (r, blocks) = f.raw(&v, None).unwrap();
+            assert!((r - f.residual(&v, None).unwrap()).amax() < 1e-15);
+            assert_eq!(blocks.iter().flatten().count(), f.keys().len());
+            for ((key, j), k2) in blocks.iter().flatten().zip(f.keys()) {
+                assert_eq!(*key, k2);
+                let o = layout.offset(key).unwrap();
+                for c in 0..key.dim() {
+                    let at = |h: f64| {
+                        let mut delta = vec![0.0; layout.dim()];
+                        delta[o + c] = h;
+                        let mut w = v.clone();
+                        let i = key.sample();
+                        w.samples[i] = w.samples[i].retract(layout, &delta);
+                        f.residual(&w, None).unwrap()
+                    };
+                    let num = (at(H) - at(-H)) / (2.0 * H);
+                    let err = (num - j.column(c)).amax();
+                    assert!(
+                        err < 1e-6 * (1.0 + num.amax()),
+                        "walk {walk} {:?} key {key} column {c}: {err}",
+                        f.kind
+                    );
+                }
+            }
+        }
+        // the residual is the between factor of the calibrated model's FK
+        let mut cal = Vec::new();
+        let c: Vec<[f64; 3]> = s1.calib.iter().map(|c| [c.x, c.y, c.z]).collect();
+        crate::estimation::model::calibrated(&m.sections, &c, &mut cal);
+        let lengths: Vec<[f64; 3]> = (0..3)
+            .map(|k| {
+                let w = if walk { s1.walk[k] } else { Vector3::zeros() };
+                [u[k][0] + w.x, u[k][1] + w.y, u[k][2] + w.z]
+            })
+            .collect();
+        let z = crate::kinematics::tip(&cal, &lengths).unwrap();
+        let want = se3::log(&(z.inverse() * xi.inverse() * xj));
+        let f = Factor {
+            kind: coupling,
+            noise: Gaussian::isotropic(6, 0.1).unwrap(),
+            robust: Robust::None,
+        };
+        let got = f.residual(&v, None).unwrap();
+        assert!((got - want).amax() < 1e-12, "walk {walk}: {got} vs {want}");
+        // and at zero calibration, the walk coupling's residual
+        let mut v0 = v.clone();
+        v0.samples[1].calib = [Vector3::zeros(); 3];
+        let w: Vec<Vector3<f64>> = if walk {
+            s1.walk.to_vec()
+        } else {
+            vec![Vector3::zeros(); 3]
+        };
+        let plain = walk_coupling(&xi, &xj, &m.sections, &u, &w).unwrap().0;
+        assert!((f.residual(&v0, None).unwrap() - plain).amax() < 1e-12);
+    }
+}
+
 #[test]
 fn linearize_whitens_weights_and_keeps_keys() {
     let (xi, xj, z) = poses().remove(0);
@@ -438,6 +559,7 @@ fn linearize_whitens_weights_and_keeps_keys() {
         layout: Layout {
             bias: false,
             walk: 0,
+            calib: 0,
         },
         samples: vec![SampleState::new(xi, xj)],
     };

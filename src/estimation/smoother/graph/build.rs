@@ -15,7 +15,7 @@ use crate::estimation::smoother::noise::Gaussian;
 use crate::estimation::smoother::robust::Robust;
 use crate::estimation::smoother::sample::GraphSample;
 use crate::estimation::smoother::variables::{
-    Layout, PoseKey, SampleState, Values, WalkKey, b, g, t,
+    CalibKey, Layout, PoseKey, SampleState, Values, WalkKey, b, g, t,
 };
 use crate::geometry::pipe::Pipe;
 use crate::kinematics;
@@ -176,7 +176,15 @@ fn push_coupling(
     out: &mut Vec<Factor>,
 ) -> Result<Isometry3<f64>, SmootherError> {
     let (fk, noise) = coupling(ctx.model, &s.tendons, ctx.cfg)?;
-    let kind = if ctx.layout.walk > 0 {
+    let kind = if ctx.layout.calib > 0 {
+        FactorKind::CalibratedCoupling {
+            from: b(i),
+            to: t(i),
+            sections: std::sync::Arc::new(ctx.model.sections.clone()),
+            tendons: s.tendons.clone(),
+            walk: ctx.layout.walk > 0,
+        }
+    } else if ctx.layout.walk > 0 {
         FactorKind::WalkCoupling {
             from: b(i),
             to: t(i),
@@ -199,7 +207,8 @@ fn push_coupling(
     Ok(fk)
 }
 
-/// With walk variables and `i ≥ 1`, the walk steps `W_k(i−1) → W_k(i)`.
+/// With walk variables and `i ≥ 1`, the walk steps `W_k(i−1) → W_k(i)`;
+/// with calibration variables, the calibration steps `C_k(i−1) → C_k(i)`.
 fn push_walk_steps(
     ctx: &SampleContext<'_>,
     i: usize,
@@ -221,8 +230,33 @@ fn push_walk_steps(
             });
         }
     }
+    if let (Some(c), true) = (ctx.cfg.calibration_variables, i > 0) {
+        let step = Gaussian::from_sigmas(&c.map(|x| x * CALIB_STEP))?;
+        for section in 0..ctx.layout.calib {
+            out.push(Factor {
+                kind: FactorKind::CalibStep {
+                    from: CalibKey {
+                        section,
+                        sample: i - 1,
+                    },
+                    to: CalibKey { section, sample: i },
+                },
+                noise: step.clone(),
+                robust: Robust::None,
+            });
+        }
+    }
     Ok(())
 }
+
+/// σ of a calibration step `C_k(i) − C_k(i−1)` relative to the
+/// calibration's prior σ: the calibration is a constant of the run, and the
+/// per-sample copies that keep the normal equations block-tridiagonal are
+/// tied by steps this tight (over 10⁴ samples they may drift by 1 % of the
+/// prior σ). Much tighter steps would cost precision: their information,
+/// `10⁸/σ²`, already exceeds what the data say about the calibration by
+/// about 10⁵, which the Cholesky factor carries at ~10⁻¹¹ relative error.
+pub const CALIB_STEP: f64 = 1e-4;
 
 /// The anchor `A(i−1) → A(i)` of the disk `a` anchored at sample `i ≥ 1`.
 fn push_anchor(
@@ -353,7 +387,7 @@ fn push_wall(
 }
 
 /// The prior factors of the first sample: `B(0)` pose prior and, with
-/// biases, zero-mean bias priors.
+/// walks, calibrations or biases, their zero-mean priors.
 pub(crate) fn prior_factors(
     prior: &Isometry3<f64>,
     cfg: &SmootherConfig,
@@ -381,6 +415,18 @@ pub(crate) fn prior_factors(
             robust: Robust::None,
         });
     }
+    if let Some(c) = cfg.calibration_variables {
+        // the calibration's prior: the nominal model, within its tolerance
+        for section in 0..layout.calib {
+            out.push(Factor {
+                kind: FactorKind::PriorCalib {
+                    key: CalibKey { section, sample: 0 },
+                },
+                noise: Gaussian::from_sigmas(&c)?,
+                robust: Robust::None,
+            });
+        }
+    }
     if layout.bias {
         for disk in [End::Bottom, End::Top] {
             out.push(Factor {
@@ -395,6 +441,29 @@ pub(crate) fn prior_factors(
                 robust: Robust::None,
             });
         }
+    }
+    Ok(())
+}
+
+/// The walk and calibration variables cover every section of the model.
+pub(crate) fn check_sections(
+    cfg: &SmootherConfig,
+    model: &RobotModel,
+) -> Result<(), SmootherError> {
+    let n = model.sections.len();
+    if cfg.walk.is_some() && cfg.walk_sections != n {
+        return Err(bad(
+            "walk_sections",
+            cfg.walk_sections,
+            "must equal the model's number of sections",
+        ));
+    }
+    if cfg.calibration_variables.is_some() && cfg.calib_sections != n {
+        return Err(bad(
+            "calib_sections",
+            cfg.calib_sections,
+            "must equal the model's number of sections",
+        ));
     }
     Ok(())
 }
@@ -415,13 +484,7 @@ pub fn build_graph(
     if samples.is_empty() {
         return Err(SmootherError::Empty);
     }
-    if cfg.walk.is_some() && cfg.walk_sections != model.sections.len() {
-        return Err(bad(
-            "walk_sections",
-            cfg.walk_sections,
-            "must equal the model's number of sections",
-        ));
-    }
+    check_sections(cfg, model)?;
     if !(dt.is_finite() && dt > 0.0) {
         return Err(bad("dt", dt, "must be finite and > 0"));
     }

@@ -55,7 +55,7 @@ mod validate;
 mod tests;
 
 pub(crate) use assemble::linearize_into;
-pub(crate) use build::{SampleContext, append_sample, prior_factors};
-pub use build::{build_graph, coupling, predict};
+pub use build::{CALIB_STEP, build_graph, coupling, predict};
+pub(crate) use build::{SampleContext, append_sample, check_sections, prior_factors};
 pub use factor_graph::{FactorGraph, Solution};
 pub use marginal_prior::MarginalPrior;

@@ -10,8 +10,8 @@ use crate::estimation::smoother::variables::{Layout, SampleState, Values};
 /// smoother relies on) against central differences of its cost.
 #[test]
 fn marginal_prior_gradient_against_central_differences() {
-    for (bias, walk) in [(false, 0), (true, 0), (true, 3)] {
-        let layout = Layout { bias, walk };
+    for (bias, walk, calib) in [(false, 0, 0), (true, 0, 0), (true, 3, 0), (false, 2, 2)] {
+        let layout = Layout { bias, walk, calib };
         let d = layout.dim();
         let lin = SampleState {
             bottom: Isometry3::new(Vector3::new(0.1, 0.0, 0.2), Vector3::new(0.2, -0.1, 0.3)),
@@ -19,6 +19,7 @@ fn marginal_prior_gradient_against_central_differences() {
             bias_bottom: Vector3::new(0.01, 0.0, 0.0),
             bias_top: Vector3::new(0.0, -0.01, 0.0),
             walk: [Vector3::new(1e-4, 0.0, 0.0); 3],
+            calib: [Vector3::new(0.01, -0.02, 1e-3); 3],
         };
         let a = DMatrix::from_fn(d, d, |r, c| ((r * 7 + c * 3) % 11) as f64 / 11.0 - 0.4);
         let h = &a * a.transpose() + DMatrix::identity(d, d);

@@ -108,7 +108,12 @@ fn check_keys(fi: usize, f: &Factor, initial: &Values) -> Result<(), SmootherErr
             return Err(SmootherError::BadKey {
                 factor: fi,
                 key: k.to_string(),
-                reason: "the graph has no gyro-bias variables".into(),
+                reason: match k {
+                    Key::Walk(_) => "the graph has no walk variable of that section",
+                    Key::Calib(_) => "the graph has no calibration variable of that section",
+                    _ => "the graph has no gyro-bias variables",
+                }
+                .into(),
             });
         }
     }
@@ -142,8 +147,13 @@ fn measurement_finite(fi: usize, kind: &FactorKind, has_pipe: bool) -> Result<bo
         FactorKind::PriorBias { measured, .. } => measured.iter().all(|v| v.is_finite()),
         FactorKind::BiasWalk { .. }
         | FactorKind::PriorWalk { .. }
-        | FactorKind::WalkStep { .. } => true,
+        | FactorKind::WalkStep { .. }
+        | FactorKind::PriorCalib { .. }
+        | FactorKind::CalibStep { .. } => true,
         FactorKind::WalkCoupling {
+            tendons, sections, ..
+        }
+        | FactorKind::CalibratedCoupling {
             tendons, sections, ..
         } => tendons.len() == sections.len() && tendons.iter().flatten().all(|v| v.is_finite()),
         FactorKind::Wall { distance, .. } => {

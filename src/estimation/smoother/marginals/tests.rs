@@ -66,6 +66,7 @@ fn recursion_equals_dense_inverse() {
         Layout {
             bias: false,
             walk: 0,
+            calib: 0,
         },
         &s.factor(0.0).unwrap(),
     );

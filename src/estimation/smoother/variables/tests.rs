@@ -14,12 +14,24 @@ fn keys_print_parse_and_encode_like_gtsam_symbols() {
             section: 2,
             sample: 4,
         }),
+        Key::Calib(CalibKey {
+            section: 1,
+            sample: 8,
+        }),
     ] {
         assert_eq!(Key::parse(&k.to_string()), Some(k));
     }
     assert_eq!(Key::Pose(b(5)).to_string(), "b5");
     // gtsam.symbol('b', 5) == 7061644215716937733
     assert_eq!(Key::Pose(b(5)).symbol(), 7_061_644_215_716_937_733);
+    assert_eq!(
+        Key::Calib(CalibKey {
+            section: 2,
+            sample: 0
+        })
+        .to_string(),
+        "e0"
+    );
     assert_eq!(Key::parse("x3"), None);
     assert_eq!(Key::parse("b"), None);
     assert_eq!(Key::parse("b-1"), None);
@@ -27,22 +39,46 @@ fn keys_print_parse_and_encode_like_gtsam_symbols() {
 
 #[test]
 fn layout_offsets_tile_the_block() {
-    let l = Layout {
-        bias: true,
-        walk: 3,
-    };
-    let mut covered = vec![0; l.dim()];
-    for k in l.keys(3) {
-        let o = l.offset(&k).unwrap();
-        for c in &mut covered[o..o + k.dim()] {
-            *c += 1;
+    for l in [
+        Layout {
+            bias: true,
+            walk: 3,
+            calib: 0,
+        },
+        Layout {
+            bias: true,
+            walk: 3,
+            calib: 3,
+        },
+        Layout {
+            bias: false,
+            walk: 0,
+            calib: 2,
+        },
+    ] {
+        let mut covered = vec![0; l.dim()];
+        for k in l.keys(3) {
+            let o = l.offset(&k).unwrap();
+            for c in &mut covered[o..o + k.dim()] {
+                *c += 1;
+            }
         }
+        assert!(covered.iter().all(|&c| c == 1), "{l:?}");
     }
-    assert!(covered.iter().all(|&c| c == 1));
+    assert_eq!(
+        Layout {
+            bias: true,
+            walk: 3,
+            calib: 3
+        }
+        .dim(),
+        36
+    );
     assert_eq!(
         Layout {
             bias: false,
-            walk: 0
+            walk: 0,
+            calib: 0
         }
         .offset(&Key::Bias(g(End::Top, 0))),
         None
@@ -53,7 +89,8 @@ fn layout_offsets_tile_the_block() {
 fn retract_then_local_is_identity() {
     let l = Layout {
         bias: true,
-        walk: 2,
+        walk: 1,
+        calib: 1,
     };
     let s = SampleState {
         bottom: Isometry3::new(Vector3::new(0.1, 0.2, 0.3), Vector3::new(0.3, -0.2, 0.1)),
@@ -63,6 +100,11 @@ fn retract_then_local_is_identity() {
         walk: [
             Vector3::new(1e-4, 0.0, -2e-4),
             Vector3::new(0.0, 3e-4, 0.0),
+            Vector3::zeros(),
+        ],
+        calib: [
+            Vector3::new(0.02, -0.01, 1e-3),
+            Vector3::zeros(),
             Vector3::zeros(),
         ],
     };
