@@ -73,12 +73,14 @@ fn twenty_seeds(name: &str) -> BTreeMap<String, [f64; 4]> {
 /// those that hold: NEES in bounds ≥ 0.9 on both disks for the ESKF and
 /// both smoothers, the batch smoother's position RMSE ≤ the ESKF's × 1.05,
 /// and the fixed-lag smoother's between the batch smoother's and the
-/// ESKF's or better than both. (Not asserted, because it does not hold:
-/// orientation RMSE ≤ the ESKF's × 1.05. The smoothers are 1.3× the ESKF
-/// on estimate-climb(-tactical) and 2.7× on estimate-free, because the
-/// graph leaves the calibration out of the estimate (with the raw IMU the
-/// batch smoother beats the ESKF);
-/// docs/smoother-diagnosis.md.)
+/// ESKF's or better than both. On `estimate-free`, whose smoothers estimate
+/// the calibration (`calibration_states`), also orientation RMSE ≤ the
+/// ESKF's × 1.05 (fixed-lag between or better). (Not asserted on the
+/// three-section climbs, because it does not hold there: the smoothers are
+/// about 1.3× the ESKF in orientation. Calibration variables do not help
+/// there: the S-shaped gait sees the tendon radius only through products
+/// with the tendon walk, and the joint MAP of the two is biased; the
+/// README and docs/smoother-diagnosis.md.)
 #[test]
 fn acceptance_over_20_seeds_on_every_estimation_scene() {
     for name in [
@@ -92,6 +94,21 @@ fn acceptance_over_20_seeds_on_every_estimation_scene() {
 
 fn check_smoothers(name: &str, sums: &BTreeMap<String, [f64; 4]>) {
     let (eskf, sm, fl) = (&sums["eskf"], &sums["smoother"], &sums["fixed_lag"]);
+    if name == "estimate-free" {
+        assert!(
+            sm[1] <= 1.05 * eskf[1],
+            "{name}: smoother orientation {} vs ESKF {}",
+            sm[1],
+            eskf[1]
+        );
+        assert!(
+            fl[1] <= sm[1].max(eskf[1]) * (1.0 + 1e-3),
+            "{name}: fixed-lag orientation {} vs smoother {} and ESKF {}",
+            fl[1],
+            sm[1],
+            eskf[1]
+        );
+    }
     for (k, a) in [("eskf", eskf), ("smoother", sm), ("fixed_lag", fl)] {
         assert!(
             a[2] >= 0.9 && a[3] >= 0.9,

@@ -165,6 +165,35 @@ fn residual(f: &Value, x: &HashMap<String, Var>) -> Vec<f64> {
         }
         "PriorFactorVector3" => (v(0) - v3(m)).as_slice().to_vec(),
         "BetweenFactorVector3" => (v(1) - v(0) - v3(m)).as_slice().to_vec(),
+        "CalibratedCouplingFactor" => {
+            // keys: B, T, then (with walks) a walk per section, then a
+            // calibration [dr, ds, dL] per section
+            let mut sections: Vec<SectionModel> =
+                serde_json::from_value(m["sections"].clone()).unwrap();
+            let tendons: Vec<Vec<f64>> = serde_json::from_value(m["tendons"].clone()).unwrap();
+            let n = sections.len();
+            let walks = keys.len() == 2 + 2 * n;
+            for (k, s) in sections.iter_mut().enumerate() {
+                let c = v(2 + if walks { n } else { 0 } + k);
+                s.tendon_radius *= 1.0 + c.x;
+                s.length_scale *= 1.0 + c.y;
+                s.link_length += c.z;
+            }
+            let lengths: Vec<[f64; 3]> = tendons
+                .iter()
+                .enumerate()
+                .map(|(k, u)| {
+                    let w = if walks { v(2 + k) } else { Vector3::zeros() };
+                    [u[0] + w.x, u[1] + w.y, u[2] + w.z]
+                })
+                .collect();
+            let fk = kresling::kinematics::forward(&sections, &lengths, &Isometry3::identity())
+                .unwrap()
+                .tip();
+            pose_log(&(fk.inverse() * p(0).inverse() * p(1)))
+                .as_slice()
+                .to_vec()
+        }
         other => panic!("factor type {other} not covered by this test"),
     }
 }
@@ -185,9 +214,24 @@ fn check(scene: &str, extra: &str) -> Vec<String> {
     let root = env!("CARGO_MANIFEST_DIR");
     let text = std::fs::read_to_string(format!("{root}/scenes/{scene}.toml"))
         .unwrap()
-        .replace("../models/", &format!("{root}/models/"))
-        + "[estimators.smoother]\n"
-        + extra;
+        .replace("../models/", &format!("{root}/models/"));
+    // the extra lines replace the scene's own keys of the same name
+    let keys: Vec<String> = extra
+        .lines()
+        .filter_map(|l| l.split('=').next())
+        .map(|k| format!("{} =", k.trim()))
+        .collect();
+    let text: String = text
+        .lines()
+        .filter(|l| !keys.iter().any(|k| l.starts_with(k.as_str())))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let head = "[estimators.smoother]\n";
+    let text = if text.contains(head) {
+        text.replace(head, &format!("{head}{extra}"))
+    } else {
+        text + head + extra
+    };
     let f = d.path().join("s.toml");
     std::fs::write(&f, text).unwrap();
     let g = d.path().join("g.json");
@@ -254,14 +298,19 @@ fn check(scene: &str, extra: &str) -> Vec<String> {
 fn exported_costs_equal_the_documented_residuals() {
     let mut all: Vec<String> = Vec::new();
     for (scene, extra) in [
-        // walk coupling, AHRS-bias factors, vector priors and steps, anchors
+        // calibrated coupling with walks, AHRS-bias factors, vector priors
+        // and steps (walks, calibrations, biases), anchors
         ("estimate-free", ""),
+        // calibrated coupling without walks
+        ("estimate-free", "walk_states = false\n"),
+        // walk coupling
+        ("estimate-free", "calibration_states = false\n"),
         // gyro factors on raw IMU output
         ("estimate-climb-raw", ""),
         // PCC coupling as a between factor, rotation-only priors, Cauchy
         (
             "estimate-free",
-            "walk_states = false\nahrs_bias = false\nkernel = \"cauchy\"\n",
+            "calibration_states = false\nwalk_states = false\nahrs_bias = false\nkernel = \"cauchy\"\n",
         ),
     ] {
         all.extend(check(scene, extra));
@@ -274,6 +323,7 @@ fn exported_costs_equal_the_documented_residuals() {
             "AhrsRotationFactor",
             "BetweenFactorPose3",
             "BetweenFactorVector3",
+            "CalibratedCouplingFactor",
             "GyroRotationFactor",
             "PoseRotationPrior",
             "PriorFactorPose3",

@@ -20,6 +20,8 @@
 //!                              axes) when it has AhrsRotationFactors (never both)
 //!   "walk_sections": n,        tendon-walk variables per sample (0: none; else one
 //!                              Vector3 per section, keys u, v, w)
+//!   "calib_sections": n,       calibration variables per sample (0: none; else one
+//!                              Vector3 [dr, ds, dL] per section, keys c, d, e)
 //!   "pipe": null | {"radius": f64, "start": [x,y,z], "tangent": [..], "normal": [..],
 //!                   "segments": [{"type": "straight", "length": f64}
 //!                              | {"type": "bend", "radius": f64, "angle": f64, "plane_angle": f64}]},
@@ -44,7 +46,11 @@
 //! `t<i>` = `T(i)`, `g<i>` = `G_b(i)`, `h<i>` = `G_t(i)`, `u<i>`, `v<i>`,
 //! `w<i>` = the tendon walks `W_0(i)`, `W_1(i)`, `W_2(i)` (`"walk_sections"`
 //! of them per sample; `PriorFactorVector3` / `BetweenFactorVector3` on them
-//! are the walk's zero start and random walk); `"symbol"` is the
+//! are the walk's zero start and random walk), `c<i>`, `d<i>`, `e<i>` = the
+//! calibrations `C_0(i)`, `C_1(i)`, `C_2(i)` (`"calib_sections"` of them;
+//! `PriorFactorVector3` on `c0`.. is the calibration's prior, measured 0 =
+//! the nominal model, `BetweenFactorVector3` ties consecutive copies with
+//! 10⁻⁴ of the prior σ, so the calibration is a constant); `"symbol"` is the
 //! integer `gtsam.symbol(c, i)`. Every factor is
 //! `{"type": .., "keys": [..], "measurement": .., "noise": NOISE, "robust": ROBUST}`:
 //!
@@ -54,6 +60,7 @@
 //! | `BetweenFactorPose3` (+ `"role"`: `pcc_coupling`/`anchor`) | `[xi, xj]` | POSE | `Logmap(Z⁻¹ Xi⁻¹ Xj)` | `BetweenFactorPose3` |
 //! | `PoseRotationPrior` | `[x]` | `{"quaternion"}` | `Rot3::Logmap(R_Z⁻¹ R)` (3) | `PoseRotationPrior3D` (GTSAM 4.3), or the `"gtsam"` field's `PriorFactorPose3` (below) |
 //! | `WalkCouplingFactor` | `[b_i, t_i, u_i, v_i, w_i]` (a walk per section) | `{"tendons": [[l1,l2,l3]..], "sections": [SECTION..]}` (the model file's section fields) | `Logmap(FK(u + w)⁻¹ B⁻¹ T)` (6) | `CustomFactor` (PCC forward kinematics) |
+//! | `CalibratedCouplingFactor` | `[b_i, t_i, (u_i, v_i, w_i,) c_i, d_i, e_i]` (a walk per section when `"walk_sections"` > 0, then a calibration per section) | as `WalkCouplingFactor` | `Logmap(FK_c(u + w)⁻¹ B⁻¹ T)` (6): the FK of the sections with `tendon_radius·(1 + δr)`, `length_scale·(1 + δs)`, `link_length + δL` | `CustomFactor` |
 //! | `AhrsRotationFactor` | `[x, g]` | `{"quaternion"}` | `Rot3::Logmap(Exp(b) R R_Zᵀ)` (3, world axes; `g` the AHRS bias) | `CustomFactor` |
 //! | `GyroRotationFactor` | `[x_{i−1}, x_i, g_{i−1}]` | `{"omega": [..], "dt"}` | `Rot3::Logmap(Exp((ω−b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | `CustomFactor` |
 //! | `PriorFactorVector3` | `[g]` | `[x,y,z]` | `b − Z` | `PriorFactorVector` (3-d) |
@@ -70,6 +77,7 @@
 //! (`"sigmas"`: diagonal, in the residual's order; `"covariance"`: full),
 //! and the whitened residual is `e = L⁻¹ r` with `Σ = L Lᵀ`, as GTSAM's
 //! `noiseModel.whiten`. Custom factors (`WalkCouplingFactor`,
+//! `CalibratedCouplingFactor`,
 //! `AhrsRotationFactor`, `GyroRotationFactor`, `WallDistanceFactor`) follow
 //! the same convention: a `CustomFactor` returns the unwhitened `r` and its
 //! Jacobians in each key's tangent (rotation first for poses), and GTSAM
