@@ -32,6 +32,7 @@
 //! window = 50             # fixed-lag window (samples, ≥ 2)
 //! max_iterations = 100    # LM cap of the batch solve
 //! tolerance = 1e-8        # LM relative cost-decrease tolerance
+//! gradient_tolerance = 1e-3  # and the scaled gradient max|g|/sqrt(H) it also needs
 //! lag_iterations = 10     # relinearisation passes of each fixed-lag update
 //! relinearize = 1e-3      # fixed-lag relinearisation threshold (rad, m)
 //! use_gyro = true         # gyro factors and bias variables (raw IMU)
@@ -180,6 +181,9 @@ pub struct SmootherSpec {
     pub max_iterations: usize,
     /// LM relative cost-decrease tolerance.
     pub tolerance: f64,
+    /// LM scaled-gradient tolerance, which the stop also needs
+    /// ([`super::smoother::LmOptions::gradient_tolerance`]).
+    pub gradient_tolerance: f64,
     /// Cap on the relinearisation passes of each fixed-lag update.
     pub lag_iterations: usize,
     /// Fixed-lag relinearisation threshold: a sample whose Gauss–Newton
@@ -210,6 +214,7 @@ impl Default for SmootherSpec {
             window: 50,
             max_iterations: 100,
             tolerance: 1e-8,
+            gradient_tolerance: 1e-3,
             lag_iterations: 10,
             relinearize: 1e-3,
             use_gyro: true,
@@ -435,6 +440,9 @@ fn read_smoother(e: &Table<'_>, s: &mut SmootherSpec) {
     }
     if let Some(x) = e.opt_f64_min("tolerance", true) {
         s.tolerance = x;
+    }
+    if let Some(x) = e.opt_f64_min("gradient_tolerance", true) {
+        s.gradient_tolerance = x;
     }
     if let Some(x) = e.opt_f64_min("relinearize", false) {
         s.relinearize = x;

@@ -132,6 +132,7 @@ pub fn config(
     cfg.lm = LmOptions {
         max_iterations: s.max_iterations,
         relative_tolerance: s.tolerance,
+        gradient_tolerance: s.gradient_tolerance,
         ..cfg.lm
     };
     cfg.lag_lm = LmOptions {

@@ -27,10 +27,16 @@
 //!
 //! Stops after an accepted step when
 //! * the decrease `F − F'` is at most `relative_tolerance · F + absolute_tolerance`, or
-//! * `‖δ‖∞ ≤ step_tolerance`;
+//! * `‖δ‖∞ ≤ step_tolerance`,
 //!
-//! or when `max_iterations` steps were taken, or `λ` exceeds `max_lambda`
-//! (no decrease possible: a minimum to working precision).
+//! **and** the scaled gradient at the new point is small:
+//! `maxⱼ |gⱼ| / √Hⱼⱼ ≤ gradient_tolerance`. `gⱼ/√Hⱼⱼ` is the distance to
+//! the minimum along coordinate `j` in units of its conditional σ (for a
+//! quadratic, `gⱼ = Hⱼⱼ Δⱼ + …`), so a slow descent, whose small steps and
+//! decreases alone would stop it early, goes on while the gradient says the
+//! minimum is still away. It also stops when `max_iterations` steps were
+//! taken, or `λ` exceeds `max_lambda` (no decrease possible: a minimum to
+//! working precision).
 //!
 //! The optimiser sees its problem through [`LeastSquares`] (sample count,
 //! block size, cost, linearisation); [`super::graph::FactorGraph`]
@@ -68,6 +74,10 @@ pub struct LmOptions {
     pub absolute_tolerance: f64,
     /// Stop when every step component is ≤ this (rad, m, rad/s).
     pub step_tolerance: f64,
+    /// Both stopping tests above also need `maxⱼ |gⱼ|/√Hⱼⱼ` ≤ this
+    /// (whitened units: the distance to the minimum per coordinate in
+    /// conditional σ; module docs). `f64::INFINITY` turns the test off.
+    pub gradient_tolerance: f64,
     /// Initial damping λ (0: start with the Gauss–Newton step).
     pub initial_lambda: f64,
     /// Give up raising λ beyond this.
@@ -81,6 +91,7 @@ impl Default for LmOptions {
             relative_tolerance: 1e-8,
             absolute_tolerance: 1e-12,
             step_tolerance: 1e-12,
+            gradient_tolerance: 1e-3,
             initial_lambda: 0.0,
             max_lambda: 1e10,
         }
@@ -97,6 +108,8 @@ impl LmOptions {
         ]
         .iter()
         .all(|v| v.is_finite() && *v >= 0.0)
+            && self.gradient_tolerance >= 0.0
+            && !self.gradient_tolerance.is_nan()
             && self.initial_lambda.is_finite()
             && self.initial_lambda >= 0.0
             && self.max_lambda.is_finite()
@@ -108,7 +121,7 @@ impl LmOptions {
             Err(SmootherError::InvalidInput {
                 what: "LM options".into(),
                 value: format!("{self:?}"),
-                rule: "tolerances finite and ≥ 0, 0 ≤ initial_lambda ≤ max_lambda, max_lambda > 0"
+                rule: "tolerances finite and ≥ 0 (the gradient's may be infinite), 0 ≤ initial_lambda ≤ max_lambda, max_lambda > 0"
                     .into(),
             })
         }
@@ -238,7 +251,12 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         x = next;
         cost = next_cost;
         history.push(cost);
-        if let Some(termination) = done {
+        // the linearisation at the new point serves the gradient test and,
+        // when it fails, the next step
+        let lin_cost = problem.linearize(&x, &mut sys)?;
+        if let Some(termination) = done
+            && scaled_gradient(&sys) <= opts.gradient_tolerance
+        {
             return Ok(LmReport {
                 values: x,
                 iterations,
@@ -248,6 +266,153 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 cost_history: history,
             });
         }
-        cost = problem.linearize(&x, &mut sys)?;
+        cost = lin_cost;
+    }
+}
+
+/// `maxⱼ |gⱼ| / √Hⱼⱼ` of an assembled system (module docs); coordinates
+/// without information (`Hⱼⱼ = 0`) count only when their gradient is not
+/// zero.
+pub fn scaled_gradient(sys: &BlockSystem) -> f64 {
+    let d = sys.d;
+    let mut worst = 0.0f64;
+    for i in 0..sys.n {
+        let diag = sys.diag_block(i);
+        for j in 0..d {
+            let g = sys.rhs[i * d + j].abs();
+            let h = diag[j * d + j];
+            let s = if h > 0.0 {
+                g / h.sqrt()
+            } else if g > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            };
+            worst = worst.max(s);
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Isometry3, Vector3};
+
+    use super::*;
+    use crate::estimation::smoother::variables::{Layout, SampleState};
+
+    /// `F = ½ w Σᵢ (‖pᵦ,ᵢ − tᵢ‖² + ‖pₜ,ᵢ − tᵢ‖²)` on identity rotations: a
+    /// quadratic with `H = w I` and `g = w (p − t)`, exact in the product
+    /// retraction.
+    struct Quadratic {
+        target: Vec<Vector3<f64>>,
+        w: f64,
+    }
+
+    impl LeastSquares for Quadratic {
+        fn samples(&self) -> usize {
+            self.target.len()
+        }
+        fn block_dim(&self) -> usize {
+            12
+        }
+        fn cost(&self, values: &Values) -> Result<f64, SmootherError> {
+            Ok(values
+                .samples
+                .iter()
+                .zip(&self.target)
+                .map(|(s, t)| {
+                    let a = (s.bottom.translation.vector - t).norm_squared();
+                    let b = (s.top.translation.vector - t).norm_squared();
+                    0.5 * self.w * (a + b)
+                })
+                .sum())
+        }
+        fn linearize(&self, values: &Values, sys: &mut BlockSystem) -> Result<f64, SmootherError> {
+            sys.clear();
+            for (i, (s, t)) in values.samples.iter().zip(&self.target).enumerate() {
+                let d = sys.d;
+                for j in 0..d {
+                    sys.diag_block_mut(i)[j * d + j] = self.w;
+                }
+                for (o, p) in [
+                    (3, s.bottom.translation.vector),
+                    (9, s.top.translation.vector),
+                ] {
+                    for k in 0..3 {
+                        sys.rhs[i * d + o + k] = self.w * (p[k] - t[k]);
+                    }
+                }
+            }
+            self.cost(values)
+        }
+    }
+
+    fn start(n: usize) -> Values {
+        let id = Isometry3::identity();
+        Values {
+            layout: Layout::POSES,
+            samples: vec![SampleState::new(id, id); n],
+        }
+    }
+
+    /// A heavily damped start makes the first steps tiny, so the cost
+    /// decrease alone stops LM far from the minimum; the gradient test goes
+    /// on until it is reached.
+    #[test]
+    fn the_gradient_test_does_not_stop_a_slow_descent() {
+        let p = Quadratic {
+            target: vec![
+                Vector3::new(1.0, 2.0, 3.0),
+                Vector3::new(-1.0, 0.5, 0.0),
+                Vector3::new(0.2, 0.0, -2.0),
+            ],
+            w: 4.0,
+        };
+        let damped = LmOptions {
+            initial_lambda: 1e9,
+            ..LmOptions::default()
+        };
+        let far = |v: &Values| {
+            v.samples
+                .iter()
+                .zip(&p.target)
+                .map(|(s, t)| (s.bottom.translation.vector - t).amax())
+                .fold(0.0, f64::max)
+        };
+        let cost_only = levenberg_marquardt(
+            &p,
+            start(3),
+            &LmOptions {
+                gradient_tolerance: f64::INFINITY,
+                ..damped
+            },
+        )
+        .unwrap();
+        assert_eq!(cost_only.termination, Termination::CostConverged);
+        assert_eq!(cost_only.iterations, 1);
+        assert!(far(&cost_only.values) > 2.9, "{}", far(&cost_only.values));
+        let both = levenberg_marquardt(&p, start(3), &damped).unwrap();
+        assert_eq!(both.termination, Termination::CostConverged);
+        assert!(both.iterations > 10);
+        assert!(far(&both.values) < 1e-9, "{}", far(&both.values));
+        // the scaled gradient at the end is within the tolerance
+        let mut sys = BlockSystem::zeros(3, 12);
+        p.linearize(&both.values, &mut sys).unwrap();
+        assert!(scaled_gradient(&sys) <= damped.gradient_tolerance);
+    }
+
+    #[test]
+    fn the_gradient_tolerance_may_be_infinite_not_nan() {
+        let ok = LmOptions {
+            gradient_tolerance: f64::INFINITY,
+            ..LmOptions::default()
+        };
+        assert!(ok.validate().is_ok());
+        let bad = LmOptions {
+            gradient_tolerance: f64::NAN,
+            ..LmOptions::default()
+        };
+        assert!(bad.validate().is_err());
     }
 }
