@@ -207,9 +207,9 @@ fn cost(doc: &Value, x: &HashMap<String, Var>) -> f64 {
         .sum()
 }
 
-/// Export `scene` (with `extra` lines in `[estimators.smoother]`) and check
-/// both costs; returns the factor types seen.
-fn check(scene: &str, extra: &str) -> Vec<String> {
+/// The batch smoother's exported graph of `scene` with `extra` lines in
+/// `[estimators.smoother]` (replacing the scene's keys of the same name).
+fn export(scene: &str, extra: &str) -> Value {
     let d = tempfile::tempdir().unwrap();
     let root = env!("CARGO_MANIFEST_DIR");
     let text = std::fs::read_to_string(format!("{root}/scenes/{scene}.toml"))
@@ -248,7 +248,13 @@ fn check(scene: &str, extra: &str) -> Vec<String> {
         "--export-graph",
         g.to_str().unwrap(),
     ]);
-    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&g).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(&g).unwrap()).unwrap()
+}
+
+/// Export `scene` (with `extra` lines in `[estimators.smoother]`) and check
+/// both costs; returns the factor types seen.
+fn check(scene: &str, extra: &str) -> Vec<String> {
+    let doc = export(scene, extra);
     let types: HashMap<&str, &str> = doc["variables"]
         .as_array()
         .unwrap()
@@ -332,4 +338,54 @@ fn exported_costs_equal_the_documented_residuals() {
         ],
         "every factor type but the wall's is exercised"
     );
+}
+
+/// Issue 18, part 3: every IMU kind and smoother option converges on the
+/// shipped estimation scenes and their wall variant (`"optimized"` is
+/// written, and its termination is a converged one): among them the
+/// configurations that used to stop at the 100-iteration cap (walk
+/// variables without AHRS-bias variables, Huber or Cauchy), which the
+/// extrapolated step of `smoother::solver` now ends in about 20.
+#[test]
+fn every_smoother_option_converges() {
+    let options = [
+        "",
+        "ahrs_bias = false\n",
+        "ahrs_bias = false\nkernel = \"cauchy\"\n",
+        "ahrs_bias = false\nkernel = \"none\"\n",
+        "walk_states = false\n",
+        "consider = false\n",
+    ];
+    let mut runs: Vec<(&str, String)> = Vec::new();
+    for scene in ["estimate-free", "estimate-climb"] {
+        for o in options {
+            runs.push((scene, o.to_string()));
+        }
+    }
+    runs.push(("estimate-climb", "wall = true\n".into()));
+    runs.push(("estimate-climb", "calibration_states = true\n".into()));
+    runs.push(("estimate-climb-raw", String::new()));
+    runs.push(("estimate-climb-raw", "kernel = \"cauchy\"\n".into()));
+    runs.push(("estimate-climb-tactical", String::new()));
+    use rayon::prelude::*;
+    let docs: Vec<Value> = runs.par_iter().map(|(s, e)| export(s, e)).collect();
+    for ((scene, extra), doc) in runs.iter().zip(&docs) {
+        let opt = &doc["optimized"];
+        assert!(
+            opt.is_object() && doc["unconverged"].is_null(),
+            "{scene} [{extra}]: stopped unconverged: {}",
+            doc["unconverged"]["termination"]
+        );
+        let t = opt["termination"].as_str().unwrap();
+        assert!(
+            [
+                "CostConverged",
+                "StepConverged",
+                "LambdaLimit",
+                "ZeroGradient"
+            ]
+            .contains(&t),
+            "{scene} [{extra}]: {t}"
+        );
+    }
 }

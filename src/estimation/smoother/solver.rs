@@ -25,6 +25,16 @@
 //! (linear convergence, 25 iterations at N = 10⁴ with `λ ≥ 10⁻¹²`); the
 //! undamped step converges in a handful.
 //!
+//! Where Gauss–Newton converges only linearly (large residuals whose
+//! curvature `Σ r ∇²r` it leaves out: an unmodelled AHRS bias, say), its
+//! undamped steps keep (or flip) their direction and shrink by a steady
+//! ratio `|r|`, and hundreds of steps would crawl to the minimum (measured:
+//! `r = −0.9927`, overshooting, on `estimate-climb` with `ahrs_bias =
+//! false`). Each such step also tries the **extrapolated** point
+//! `x ⊕ δ/(1 − r)`, the limit of that geometric series (Aitken's Δ²
+//! process along the step), and keeps it when its cost is lower ([`extrapolate`]; a cost evaluation, no extra
+//! factorisation).
+//!
 //! Stops after an accepted step when
 //! * the decrease `F − F'` is at most `relative_tolerance · F + absolute_tolerance`, or
 //! * `‖δ‖∞ ≤ step_tolerance`,
@@ -189,6 +199,7 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     let mut lambda = opts.initial_lambda;
     let mut iterations = 0;
     let mut delta = vec![0.0; sys.rhs.len()];
+    let mut previous: Vec<f64> = Vec::new();
     let mut chol = BlockCholesky::empty();
     if sys.rhs.iter().all(|g| *g == 0.0) {
         return Ok(LmReport {
@@ -239,8 +250,14 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             }
         };
         iterations += 1;
+        let (next, next_cost) = match extrapolate(problem, &x, &delta, &previous, lambda) {
+            Some((cand, c)) if c < next_cost => (cand, c),
+            _ => (next, next_cost),
+        };
+        std::mem::swap(&mut previous, &mut delta);
+        delta.resize(previous.len(), 0.0);
         let decrease = cost - next_cost;
-        let step = delta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let step = previous.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let done = if decrease <= opts.relative_tolerance * cost + opts.absolute_tolerance {
             Some(Termination::CostConverged)
         } else if step <= opts.step_tolerance {
@@ -268,6 +285,41 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         }
         cost = lin_cost;
     }
+}
+
+/// The extrapolated candidate of a linearly converging Gauss–Newton
+/// sequence (module docs): when the undamped step `δ` is nearly parallel
+/// or anti-parallel to the previous one (|cosine| > 0.99), with the signed
+/// ratio `r = ±‖δ‖/‖δ_prev‖`, `|r| ∈ [0.5, 0.999]`, the errors go as
+/// `e_{k+1} = r e_k`, so the limit is `x ⊕ δ/(1 − r)` (Aitken's Δ² along
+/// the step: an over-relaxation when the steps keep their direction, an
+/// under-relaxation when they oscillate). The caller keeps it only if its
+/// cost is lower than `x ⊕ δ`'s.
+fn extrapolate<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x: &Values,
+    delta: &[f64],
+    previous: &[f64],
+    lambda: f64,
+) -> Option<(Values, f64)> {
+    if lambda != 0.0 || previous.len() != delta.len() {
+        return None;
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>();
+    let (nd, np) = (dot(delta, delta).sqrt(), dot(previous, previous).sqrt());
+    if !(nd > 0.0 && np > 0.0) {
+        return None;
+    }
+    let cos = dot(delta, previous) / (nd * np);
+    // the signed contraction ratio: the errors go as e_{k+1} = r e_k
+    let r = cos.signum() * nd / np;
+    if cos.abs() <= 0.99 || !(0.5..=0.999).contains(&r.abs()) {
+        return None;
+    }
+    let scaled: Vec<f64> = delta.iter().map(|d| d / (1.0 - r)).collect();
+    let cand = x.retract(&scaled)?;
+    let c = problem.cost(&cand).ok()?;
+    c.is_finite().then_some((cand, c))
 }
 
 /// `maxⱼ |gⱼ| / √Hⱼⱼ` of an assembled system (module docs); coordinates
@@ -307,6 +359,10 @@ mod tests {
     struct Quadratic {
         target: Vec<Vector3<f64>>,
         w: f64,
+        /// The linearisation reports `H = h_scale · w I` (1: exact; else
+        /// a Gauss–Newton model with the wrong curvature, which converges
+        /// linearly with ratio `1 − 1/h_scale`).
+        h_scale: f64,
     }
 
     impl LeastSquares for Quadratic {
@@ -333,7 +389,7 @@ mod tests {
             for (i, (s, t)) in values.samples.iter().zip(&self.target).enumerate() {
                 let d = sys.d;
                 for j in 0..d {
-                    sys.diag_block_mut(i)[j * d + j] = self.w;
+                    sys.diag_block_mut(i)[j * d + j] = self.w * self.h_scale;
                 }
                 for (o, p) in [
                     (3, s.bottom.translation.vector),
@@ -368,6 +424,7 @@ mod tests {
                 Vector3::new(0.2, 0.0, -2.0),
             ],
             w: 4.0,
+            h_scale: 1.0,
         };
         let damped = LmOptions {
             initial_lambda: 1e9,
@@ -400,6 +457,41 @@ mod tests {
         let mut sys = BlockSystem::zeros(3, 12);
         p.linearize(&both.values, &mut sys).unwrap();
         assert!(scaled_gradient(&sys) <= damped.gradient_tolerance);
+    }
+
+    /// A Gauss–Newton model with the wrong curvature converges only
+    /// linearly: with `H` 1/1.99 of the true curvature the undamped steps
+    /// overshoot and the error goes as `(−0.99)^k` (about 2,000 steps to
+    /// 10⁻⁹), with `H` twice the truth as `0.5^k`. The Aitken candidate
+    /// lands on the minimum after the second step either way.
+    #[test]
+    fn aitken_extrapolation_ends_a_linear_crawl() {
+        for h_scale in [1.0 / 1.99, 2.0] {
+            let p = Quadratic {
+                target: vec![Vector3::new(1.0, 2.0, 3.0), Vector3::new(-1.0, 0.5, 0.0)],
+                w: 4.0,
+                h_scale,
+            };
+            let rep = levenberg_marquardt(&p, start(2), &LmOptions::default()).unwrap();
+            assert!(
+                rep.termination.converged(),
+                "{h_scale}: {:?}",
+                rep.termination
+            );
+            assert!(
+                rep.iterations <= 5,
+                "{h_scale}: {} iterations",
+                rep.iterations
+            );
+            let err = rep
+                .values
+                .samples
+                .iter()
+                .zip(&p.target)
+                .map(|(s, t)| (s.top.translation.vector - t).amax())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-9, "{h_scale}: {err}");
+        }
     }
 
     #[test]
