@@ -87,6 +87,7 @@ fn acceptance_over_20_seeds_on_every_estimation_scene() {
         "estimate-free",
         "estimate-climb-tactical",
         "estimate-climb-raw",
+        "estimate-climb-wall",
     ] {
         check_smoothers(name, &twenty_seeds(name));
     }

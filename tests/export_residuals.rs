@@ -106,8 +106,9 @@ fn loss(f: &Value, r: &[f64]) -> f64 {
     }
 }
 
-/// The residual of one factor from the documented table.
-fn residual(f: &Value, x: &HashMap<String, Var>) -> Vec<f64> {
+/// The residual of one factor from the documented table (`pipe`: the
+/// document's, for the wall factors; straight pipes only).
+fn residual(f: &Value, x: &HashMap<String, Var>, pipe: &Value) -> Vec<f64> {
     let keys: Vec<&str> = f["keys"]
         .as_array()
         .unwrap()
@@ -194,6 +195,18 @@ fn residual(f: &Value, x: &HashMap<String, Var>) -> Vec<f64> {
                 .as_slice()
                 .to_vec()
         }
+        "WallDistanceFactor" => {
+            // a straight pipe: the distance from the line start + s·tangent
+            let segments = pipe["segments"].as_array().unwrap();
+            assert!(
+                segments.iter().all(|s| s["type"] == "straight"),
+                "this test rebuilds straight pipes only"
+            );
+            let (start, t) = (v3(&pipe["start"]), v3(&pipe["tangent"]).normalize());
+            let q = p(0).translation.vector + p(0).rotation * v3(&m["offset"]);
+            let d = q - start;
+            vec![(d - t * d.dot(&t)).norm() - m["distance"].as_f64().unwrap()]
+        }
         other => panic!("factor type {other} not covered by this test"),
     }
 }
@@ -203,7 +216,7 @@ fn cost(doc: &Value, x: &HashMap<String, Var>) -> f64 {
         .as_array()
         .unwrap()
         .iter()
-        .map(|f| loss(f, &residual(f, x)))
+        .map(|f| loss(f, &residual(f, x, &doc["pipe"])))
         .sum()
 }
 
@@ -313,6 +326,8 @@ fn exported_costs_equal_the_documented_residuals() {
         ("estimate-free", "calibration_states = false\n"),
         // gyro factors on raw IMU output
         ("estimate-climb-raw", ""),
+        // wall-contact factors at the contact halts
+        ("estimate-climb-wall", ""),
         // PCC coupling as a between factor, rotation-only priors, Cauchy
         (
             "estimate-free",
@@ -335,8 +350,9 @@ fn exported_costs_equal_the_documented_residuals() {
             "PriorFactorPose3",
             "PriorFactorVector3",
             "WalkCouplingFactor",
+            "WallDistanceFactor",
         ],
-        "every factor type but the wall's is exercised"
+        "every factor type is exercised"
     );
 }
 
@@ -362,7 +378,8 @@ fn every_smoother_option_converges() {
             runs.push((scene, o.to_string()));
         }
     }
-    runs.push(("estimate-climb", "wall = true\n".into()));
+    runs.push(("estimate-climb-wall", String::new()));
+    runs.push(("estimate-climb-wall", "ahrs_bias = false\n".into()));
     runs.push(("estimate-climb", "calibration_states = true\n".into()));
     runs.push(("estimate-climb-raw", String::new()));
     runs.push(("estimate-climb-raw", "kernel = \"cauchy\"\n".into()));

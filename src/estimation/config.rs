@@ -40,7 +40,7 @@
 //! consider = true         # calibration, tendon walk, AHRS bias as consider parameters
 //! walk_states = true      # tendon-walk variables in the graph
 //! calibration_states = false  # calibration variables in the graph (estimated)
-//! wall = false            # wall-contact factor on the anchored disk
+//! wall = false            # wall-contact factor on each body that halts a cycle
 //! ```
 //!
 //! Without `[estimators]` (but with `[imu]`) every estimator runs with the
@@ -193,9 +193,12 @@ pub struct SmootherSpec {
     pub relinearize: f64,
     /// Gyro factors and bias variables when the IMU gives raw output.
     pub use_gyro: bool,
-    /// Wall-contact factor on the anchored disk (its centre at
-    /// `R_pipe − r_body` from the centreline). Off by default: the body
-    /// that halts a cycle is often an arc, not the disk.
+    /// Wall-contact factors at contact halts: the body whose new contact
+    /// halted the cycle (the contact event names it: often an arc capsule,
+    /// not the disk) lies `R_pipe − r_body` from the centreline, its
+    /// centre placed by the nominal model in the frame of the disk that
+    /// anchors there (`runner::smoothers::halt_contact`). Off by
+    /// default; `estimate-climb-wall` turns it on.
     pub wall: bool,
 }
 

@@ -13,6 +13,10 @@ pub struct Step {
     pub anchored: End,
     /// Commanded tendon lengths (m).
     pub commanded: Vec<Tendons>,
+    /// The body whose new wall contact halted the cycle at this sample
+    /// (an index of [`crate::locomotion::body::BodyLayout`]; a contact
+    /// sensor's reading), if one did.
+    pub halt_link: Option<usize>,
 }
 
 /// Everything an estimator may use (never the truth).
@@ -27,20 +31,24 @@ pub struct Inputs {
 }
 
 impl Inputs {
-    /// The robot's view of a run: modes and commanded lengths.
+    /// The robot's view of a run: modes, commanded lengths and the bodies
+    /// that halted cycles by touching the wall.
     pub fn from_run(run: &Run, initial: Isometry3<f64>, dt: f64) -> Self {
-        Self {
-            initial,
-            dt,
-            steps: run
-                .samples
-                .iter()
-                .map(|s| Step {
-                    anchored: s.anchored,
-                    commanded: s.commanded.clone(),
-                })
-                .collect(),
+        let mut steps: Vec<Step> = run
+            .samples
+            .iter()
+            .map(|s| Step {
+                anchored: s.anchored,
+                commanded: s.commanded.clone(),
+                halt_link: None,
+            })
+            .collect();
+        for c in run.cycles.iter().filter(|c| c.halted) {
+            if let Some(step) = steps.get_mut(c.last_sample) {
+                step.halt_link = c.halt_link;
+            }
         }
+        Self { initial, dt, steps }
     }
 }
 

@@ -15,7 +15,7 @@ use crate::config::model::RobotModel;
 use crate::estimation::config::{EstimatorsSpec, SmootherSpec};
 use crate::estimation::smoother::{
     AhrsBias, FactorGraph, FixedLag, GraphSample, LmOptions, SmootherConfig, SmootherError,
-    build_graph,
+    WallContact, build_graph,
 };
 use crate::estimation::track::{Estimate, Inputs, Track};
 use crate::geometry::pipe::Pipe;
@@ -152,7 +152,7 @@ pub fn samples(
     inputs: &Inputs,
     imu: Option<(&ImuSpec, &ImuData)>,
     use_gyro: bool,
-    wall: bool,
+    wall: Option<&RobotModel>,
 ) -> (Vec<GraphSample>, usize) {
     let mut skipped = 0;
     let mut list = Vec::with_capacity(inputs.steps.len());
@@ -179,15 +179,81 @@ pub fn samples(
             (g.imu_bottom, g.gyro_bottom) = read(0);
             (g.imu_top, g.gyro_top) = read(1);
         }
-        if wall {
-            match step.anchored {
-                End::Bottom => g.wall_bottom = true,
-                End::Top => g.wall_top = true,
-            }
+        if let (Some(model), Some(link)) = (wall, step.halt_link)
+            && let Some(c) = halt_contact(model, step.anchored, &step.commanded, link)
+        {
+            g.contacts.push(c);
         }
         list.push(g);
     }
     (list, skipped)
+}
+
+/// The wall contact of the body `link` ([`crate::locomotion::body`]
+/// order) that halted a cycle: its centre (a capsule's midpoint, a
+/// disk's centre) by the nominal model at the commanded lengths, in the
+/// frame of the disk that anchors there (`anchored`, the end that just
+/// reached the wall), and its radius. `None` for an unknown link or lengths
+/// the model cannot take.
+pub fn halt_contact(
+    model: &RobotModel,
+    anchored: End,
+    commanded: &[[f64; 3]],
+    link: usize,
+) -> Option<WallContact> {
+    let chain =
+        crate::kinematics::forward(&model.sections, commanded, &nalgebra::Isometry3::identity())
+            .ok()?;
+    let tip = chain.tip();
+    let n = model.sections.len();
+    let (point, radius) = if link == 0 {
+        (
+            nalgebra::Vector3::zeros(),
+            model.sections.first()?.body_radius,
+        )
+    } else {
+        let mut index = 1;
+        let mut found = None;
+        for (k, s) in model.sections.iter().enumerate() {
+            let links = s.links;
+            if link < index + links {
+                let j = (link - index) as f64;
+                let a = chain.arc_pose(k, j / links as f64).translation.vector;
+                let b = chain
+                    .arc_pose(k, (j + 1.0) / links as f64)
+                    .translation
+                    .vector;
+                found = Some(((a + b) / 2.0, s.body_radius));
+                break;
+            }
+            index += links;
+            if s.link_length > 0.0 {
+                if link == index {
+                    let p = chain.link_pose(k, 0.5, s.link_length).translation.vector;
+                    found = Some((p, s.body_radius));
+                    break;
+                }
+                index += 1;
+            }
+        }
+        match found {
+            Some(f) => f,
+            None if link == index => (
+                tip.translation.vector,
+                model.sections.get(n - 1)?.body_radius,
+            ),
+            None => return None,
+        }
+    };
+    let offset = match anchored {
+        End::Bottom => point,
+        End::Top => (tip.inverse() * nalgebra::Point3::from(point)).coords,
+    };
+    Some(WallContact {
+        disk: anchored,
+        offset,
+        radius,
+    })
 }
 
 /// Everything needed to build a run's graph.
@@ -257,7 +323,7 @@ impl Problem<'_> {
             self.inputs,
             self.imu,
             cfg.use_gyro,
-            self.spec.smoother.wall && self.pipe.is_some(),
+            (self.spec.smoother.wall && self.pipe.is_some()).then_some(self.model),
         )
     }
 

@@ -64,6 +64,6 @@ pub use graph::{FactorGraph, MarginalPrior, Solution, build_graph};
 pub use marginals::Marginals;
 pub use noise::Gaussian;
 pub use robust::Robust;
-pub use sample::GraphSample;
+pub use sample::{GraphSample, WallContact};
 pub use solver::{LmOptions, LmReport, Termination};
 pub use variables::{BiasKey, Key, Layout, PoseKey, SampleState, Values};

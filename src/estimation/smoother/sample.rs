@@ -5,6 +5,20 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+/// A body point known to touch the pipe wall at a sample (a contact
+/// halt): where it is on the robot and how thick the body is there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallContact {
+    /// The disk the point is given relative to.
+    pub disk: End,
+    /// The point in that disk's frame (m), from the nominal model at the
+    /// sample's commanded lengths.
+    pub offset: Vector3<f64>,
+    /// Radius of the touching body (m): the point lies `R_pipe − radius`
+    /// from the centreline.
+    pub radius: f64,
+}
+
 use crate::locomotion::gait::End;
 
 /// The inputs of one sample.
@@ -29,6 +43,8 @@ pub struct GraphSample {
     pub wall_bottom: bool,
     /// The top disk presses on the pipe wall.
     pub wall_top: bool,
+    /// Body points touching the wall at this sample.
+    pub contacts: Vec<WallContact>,
 }
 
 impl GraphSample {
@@ -43,6 +59,7 @@ impl GraphSample {
             gyro_top: None,
             wall_bottom: false,
             wall_top: false,
+            contacts: Vec::new(),
         }
     }
 }

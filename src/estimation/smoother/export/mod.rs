@@ -65,7 +65,7 @@
 //! | `GyroRotationFactor` | `[x_{i−1}, x_i, g_{i−1}]` | `{"omega": [..], "dt"}` | `Rot3::Logmap(Exp((ω−b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | `CustomFactor` |
 //! | `PriorFactorVector3` | `[g]` | `[x,y,z]` | `b − Z` | `PriorFactorVector` (3-d) |
 //! | `BetweenFactorVector3` | `[g_{i−1}, g_i]` | `[0,0,0]` | `b_i − b_{i−1} − Z` | `BetweenFactorVector` (3-d) |
-//! | `WallDistanceFactor` | `[x]` | `{"distance"}` | `‖p − c(p)‖ − distance` (1), `c` the closest centreline point of `"pipe"` | `CustomFactor` |
+//! | `WallDistanceFactor` | `[x]` | `{"distance", "offset"}` | `‖q − c(q)‖ − distance` (1), `q = p + R·offset` the contact point (`offset` in the disk's frame; 0: the disk centre), `c` the closest centreline point of `"pipe"` | `CustomFactor` |
 //!
 //! **Roles.** A `BetweenFactorPose3` is either `"anchor"` (the anchored disk's
 //! pose held from sample `i−1` to `i`: identity measurement, tight sigmas)

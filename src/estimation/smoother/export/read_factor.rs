@@ -359,6 +359,7 @@ fn wall_from(
     arity(keys, 1, w)?;
     Ok(FactorKind::Wall {
         key: pose_key(&keys[0], w)?,
+        offset: nalgebra::Vector3::from(measurement.offset),
         distance: measurement.distance,
     })
 }

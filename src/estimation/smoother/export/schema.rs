@@ -69,6 +69,10 @@ pub(super) struct GyroJson {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct WallJson {
     pub(super) distance: f64,
+    /// The contact point in the disk's frame (absent in older files: the
+    /// disk centre).
+    #[serde(default)]
+    pub(super) offset: [f64; 3],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -107,10 +107,13 @@ fn factor_json(f: &Factor, initial: &Values) -> FactorJson {
             noise,
             robust,
         },
-        FactorKind::Wall { distance, .. } => FactorJson::WallDistanceFactor {
+        FactorKind::Wall {
+            distance, offset, ..
+        } => FactorJson::WallDistanceFactor {
             keys,
             measurement: WallJson {
                 distance: *distance,
+                offset: v3(offset),
             },
             noise,
             robust,

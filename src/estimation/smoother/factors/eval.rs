@@ -82,7 +82,11 @@ impl Factor {
             } => gyro_into(values, (from, to, bias), omega, *dt, jac)?,
             FactorKind::PriorBias { key, measured } => prior_bias_into(values, key, measured, jac)?,
             FactorKind::BiasWalk { from, to } => bias_walk_into(values, from, to, jac)?,
-            FactorKind::Wall { key, distance } => wall_into(values, key, pipe, *distance, jac)?,
+            FactorKind::Wall {
+                key,
+                offset,
+                distance,
+            } => wall_into(values, key, offset, pipe, *distance, jac)?,
         };
         jac.clear_from(self.key_count());
         Some(r)
@@ -139,8 +143,13 @@ impl Factor {
             }
             FactorKind::PriorBias { key, measured } => pad3(&(values.bias(key)? - measured)),
             FactorKind::BiasWalk { from, to } => pad3(&(values.bias(to)? - values.bias(from)?)),
-            FactorKind::Wall { key, distance } => {
-                let p = Point3::from(pose(key)?.translation.vector);
+            FactorKind::Wall {
+                key,
+                offset,
+                distance,
+            } => {
+                let x = pose(key)?;
+                let p = Point3::from(x.translation.vector + x.rotation * offset);
                 Vector6::new(
                     pipe?.closest(&p).distance - distance,
                     0.0,

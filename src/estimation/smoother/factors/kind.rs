@@ -145,11 +145,14 @@ pub enum FactorKind {
         /// `G(i)`.
         to: BiasKey,
     },
-    /// `d(p) − distance`.
+    /// `d(X·o) − distance`.
     Wall {
-        /// The anchored disk's pose.
+        /// The pose of the disk the contact point is fixed to.
         key: PoseKey,
-        /// Wanted distance of its centre from the centreline (m).
+        /// The contact point `o` in that disk's frame (m; 0: its centre).
+        offset: nalgebra::Vector3<f64>,
+        /// Wanted distance of the point from the centreline (m): the pipe
+        /// radius less the touching body's radius.
         distance: f64,
     },
 }

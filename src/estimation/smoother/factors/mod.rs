@@ -22,7 +22,7 @@
 //! | gyro | `X(i−1), X(i), G(i−1)` | `Log(Exp((ω − b)dt)⁻¹ R_{i−1}ᵀ R_i)` (3) | custom |
 //! | bias prior | `G` | `b − b̄` (3) | `PriorFactor<Vector3>` |
 //! | bias random walk | `G(i−1), G(i)` | `b_i − b_{i−1}` (3) | `BetweenFactor<Vector3>`, `Z = 0` |
-//! | wall contact | `X` | `d(p) − (R_pipe − r_body)` (1) | custom |
+//! | wall contact | `X` | `d(p + R o) − (R_pipe − r_body)` (1), `o` the contact point in `X`'s frame | custom |
 //! | walk coupling | `B(i), T(i), W_k(i)` | `Log(FK(u + w)⁻¹ B⁻¹ T)` (6) | custom |
 //! | calibrated coupling | `B(i), T(i), [W_k(i)], C_k(i)` | `Log(FK_c(u + w)⁻¹ B⁻¹ T)` (6) | custom |
 //! | walk, calibration prior | `W`, `C` | `w`, `c` (3) | `PriorFactor<Vector3>`, `Z = 0` |
@@ -44,8 +44,9 @@
 //! * gyro: `∂r/∂φ_{i−1} = −J_r⁻¹(r) R_iᵀ R_{i−1}`, `∂r/∂φ_i = J_r⁻¹(r)`,
 //!   `∂r/∂b = J_r⁻¹(r) Eᵀ J_r((ω − b)dt) dt` (Forster et al., "On-manifold
 //!   preintegration", T-RO 2017, for one step);
-//! * wall: `∂r/∂ρ = nᵀ R`, `n = (p − c)/‖p − c‖` with `c` the closest
-//!   centreline point (zero on the centreline itself).
+//! * wall: `∂r/∂ρ = nᵀ R`, `∂r/∂φ = −nᵀ R [o]×`, `n = (q − c)/‖q − c‖`
+//!   with `q = p + R o` and `c` the closest centreline point (on the
+//!   centreline itself a unit normal of its tangent, a subgradient).
 //!
 //! Layout of this module: [`FactorKind`] and [`Factor`] (what a factor is,
 //! its keys) in `kind`; the residual and Jacobian of each family in its own

@@ -247,15 +247,38 @@ fn wall_jacobian() {
             pose([0.3, -0.2, 1.1, 0.02, -0.01, 0.1]),
             pose([-0.5, 0.1, 0.2, 0.1, 0.03, 0.45]),
         ] {
-            let (_, j) = wall(&x, &pipe, 0.03);
-            let n = num_pose(&x, |x| {
-                nalgebra::SVector::<f64, 1>::new(wall(x, &pipe, 0.03).0)
-            });
-            assert!(n.fixed_view::<1, 3>(0, 0).amax() < 1e-9);
-            for c in 0..3 {
-                assert!((n[(0, 3 + c)] - j[c]).abs() < 1e-8, "{n:?} {j:?}");
+            for o in [Vector3::zeros(), Vector3::new(0.004, -0.002, 0.03)] {
+                let (r, jphi, jrho) = wall(&x, &o, &pipe, 0.03);
+                let n = num_pose(&x, |x| {
+                    nalgebra::SVector::<f64, 1>::new(wall(x, &o, &pipe, 0.03).0)
+                });
+                for c in 0..3 {
+                    assert!((n[(0, c)] - jphi[c]).abs() < 1e-7, "{n:?} {jphi:?}");
+                    assert!((n[(0, 3 + c)] - jrho[c]).abs() < 1e-7, "{n:?} {jrho:?}");
+                }
+                // the residual is the contact point's distance from the
+                // centreline less the wanted one
+                let q = Point3::from(x.translation.vector + x.rotation * o);
+                assert!((r - (pipe.closest(&q).distance - 0.03)).abs() < 1e-15);
             }
         }
+    }
+}
+
+/// On the centreline itself the wall residual has a kink; its Jacobian is
+/// then a subgradient (a unit normal of the tangent), not zero, so that a
+/// point started on the axis can move off it.
+#[test]
+fn wall_jacobian_on_the_centreline_is_a_unit_normal() {
+    for pipe in pipes() {
+        let c = pipe.centreline.start();
+        let x = Isometry3::translation(c.x, c.y, c.z);
+        let (r, jphi, jrho) = wall(&x, &Vector3::zeros(), &pipe, 0.02);
+        assert!((r + 0.02).abs() < 1e-12);
+        assert!(jphi.amax() == 0.0);
+        assert!((jrho.norm() - 1.0).abs() < 1e-12);
+        let t = pipe.closest(&c).tangent;
+        assert!(jrho.dot(&t).abs() < 1e-12);
     }
 }
 
@@ -317,6 +340,7 @@ fn residual_alone_equals_the_linearised_residual() {
         },
         FactorKind::Wall {
             key: PoseKey::new(End::Top, 0),
+            offset: Vector3::new(0.001, 0.002, 0.03),
             distance: 0.02,
         },
     ];
@@ -398,6 +422,7 @@ fn every_factor_kind_jacobian_through_the_factor_interface() {
         },
         FactorKind::Wall {
             key: PoseKey::new(End::Top, 0),
+            offset: Vector3::new(0.001, 0.002, 0.03),
             distance: 0.02,
         },
     ];

@@ -359,7 +359,8 @@ fn push_gyro(
 
 /// Wall contact of each disk flagged as on the wall: its centre's distance
 /// from the centreline is `R_pipe − r_body` (the first section's body
-/// radius for the bottom disk, the last one's for the top disk).
+/// radius for the bottom disk, the last one's for the top disk); and of
+/// each touching body point, `R_pipe − radius`.
 fn push_wall(
     ctx: &SampleContext<'_>,
     pipe: &Pipe,
@@ -376,12 +377,31 @@ fn push_wall(
             out.push(Factor {
                 kind: FactorKind::Wall {
                     key: PoseKey::new(disk, i),
+                    offset: nalgebra::Vector3::zeros(),
                     distance: pipe.radius - ctx.model.sections[sec].body_radius,
                 },
                 noise: Gaussian::isotropic(1, ctx.cfg.wall_sigma)?,
                 robust: Robust::None,
             });
         }
+    }
+    for c in &s.contacts {
+        if !(c.offset.iter().all(|v| v.is_finite()) && c.radius.is_finite() && c.radius >= 0.0) {
+            return Err(bad(
+                format!("sample {i} wall contact"),
+                format!("{c:?}"),
+                "offset and radius must be finite, radius ≥ 0",
+            ));
+        }
+        out.push(Factor {
+            kind: FactorKind::Wall {
+                key: PoseKey::new(c.disk, i),
+                offset: c.offset,
+                distance: pipe.radius - c.radius,
+            },
+            noise: Gaussian::isotropic(1, ctx.cfg.wall_sigma)?,
+            robust: Robust::None,
+        });
     }
     Ok(())
 }

@@ -156,7 +156,9 @@ fn measurement_finite(fi: usize, kind: &FactorKind, has_pipe: bool) -> Result<bo
         | FactorKind::CalibratedCoupling {
             tendons, sections, ..
         } => tendons.len() == sections.len() && tendons.iter().flatten().all(|v| v.is_finite()),
-        FactorKind::Wall { distance, .. } => {
+        FactorKind::Wall {
+            distance, offset, ..
+        } => {
             if !has_pipe {
                 return Err(bad(
                     format!("factor {fi}"),
@@ -164,7 +166,7 @@ fn measurement_finite(fi: usize, kind: &FactorKind, has_pipe: bool) -> Result<bo
                     "a wall factor needs a pipe",
                 ));
             }
-            distance.is_finite()
+            distance.is_finite() && offset.iter().all(|v| v.is_finite())
         }
     })
 }
