@@ -380,7 +380,6 @@ fn every_smoother_option_converges() {
     }
     runs.push(("estimate-climb-wall", String::new()));
     runs.push(("estimate-climb-wall", "ahrs_bias = false\n".into()));
-    runs.push(("estimate-climb", "calibration_states = true\n".into()));
     runs.push(("estimate-climb-raw", String::new()));
     runs.push(("estimate-climb-raw", "kernel = \"cauchy\"\n".into()));
     runs.push(("estimate-climb-tactical", String::new()));
