@@ -132,25 +132,6 @@ fn residual(f: &Value, x: &HashMap<String, Var>, pipe: &Value) -> Vec<f64> {
         "PoseRotationPrior" => rot_log(&(quat(&m["quaternion"]).inverse() * p(0).rotation))
             .as_slice()
             .to_vec(),
-        "WalkCouplingFactor" => {
-            let sections: Vec<SectionModel> =
-                serde_json::from_value(m["sections"].clone()).unwrap();
-            let tendons: Vec<Vec<f64>> = serde_json::from_value(m["tendons"].clone()).unwrap();
-            let lengths: Vec<[f64; 3]> = tendons
-                .iter()
-                .enumerate()
-                .map(|(k, u)| {
-                    let w = v(2 + k);
-                    [u[0] + w.x, u[1] + w.y, u[2] + w.z]
-                })
-                .collect();
-            let fk = kresling::kinematics::forward(&sections, &lengths, &Isometry3::identity())
-                .unwrap()
-                .tip();
-            pose_log(&(fk.inverse() * p(0).inverse() * p(1)))
-                .as_slice()
-                .to_vec()
-        }
         "AhrsRotationFactor" => {
             let b = UnitQuaternion::from_scaled_axis(v(1));
             rot_log(&(b * p(0).rotation * quat(&m["quaternion"]).inverse()))
@@ -166,19 +147,22 @@ fn residual(f: &Value, x: &HashMap<String, Var>, pipe: &Value) -> Vec<f64> {
         }
         "PriorFactorVector3" => (v(0) - v3(m)).as_slice().to_vec(),
         "BetweenFactorVector3" => (v(1) - v(0) - v3(m)).as_slice().to_vec(),
-        "CalibratedCouplingFactor" => {
-            // keys: B, T, then (with walks) a walk per section, then a
-            // calibration [dr, ds, dL] per section
+        ty @ ("WalkCouplingFactor" | "CalibratedCouplingFactor") => {
+            // keys: B, T, then (with walks) a walk per section, then (the
+            // calibrated coupling) a calibration [dr, ds, dL] per section
             let mut sections: Vec<SectionModel> =
                 serde_json::from_value(m["sections"].clone()).unwrap();
             let tendons: Vec<Vec<f64>> = serde_json::from_value(m["tendons"].clone()).unwrap();
             let n = sections.len();
-            let walks = keys.len() == 2 + 2 * n;
-            for (k, s) in sections.iter_mut().enumerate() {
-                let c = v(2 + if walks { n } else { 0 } + k);
-                s.tendon_radius *= 1.0 + c.x;
-                s.length_scale *= 1.0 + c.y;
-                s.link_length += c.z;
+            let calibrated = ty == "CalibratedCouplingFactor";
+            let walks = !calibrated || keys.len() == 2 + 2 * n;
+            if calibrated {
+                for (k, s) in sections.iter_mut().enumerate() {
+                    let c = v(2 + if walks { n } else { 0 } + k);
+                    s.tendon_radius *= 1.0 + c.x;
+                    s.length_scale *= 1.0 + c.y;
+                    s.link_length += c.z;
+                }
             }
             let lengths: Vec<[f64; 3]> = tendons
                 .iter()

@@ -104,13 +104,13 @@ pub(super) fn calibrated_coupling_at(
     tendons: &[[f64; 3]],
     walk: bool,
 ) -> Option<CalibCouplingLin> {
-    let n = sections.len();
+    let (n, i) = (sections.len(), from.sample);
     let w = if walk {
-        walks_at(values, from.sample, n)?
+        walks_at(values, i, n)?
     } else {
         Vec::new()
     };
-    let c = calibs_at(values, from.sample, n)?;
+    let c = calibs_at(values, i, n)?;
     calibrated_coupling(
         values.pose(from)?,
         values.pose(to)?,
